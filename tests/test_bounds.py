@@ -10,7 +10,17 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from aerocover import CostModel, Grid, NoPathError, Stop, make_problem
-from aerocover.bounds import LP_CELLS, corner_cells, line_cover_bound, lines, turn_lower_bound
+from aerocover.bounds import (
+    CC_SIMPLEX_CELLS,
+    LP_CELLS,
+    corner_cells,
+    cycle_cover_bound,
+    cycle_cover_programme,
+    lagrangian_bound,
+    line_cover_bound,
+    lines,
+    turn_lower_bound,
+)
 from aerocover.planners.exact import plan_exact
 from aerocover.problem import Problem
 
@@ -98,3 +108,73 @@ def test_large_areas_use_the_relaxation_and_stay_fast():
 
     path = construct_paths(problem, np.random.default_rng(0), deadline=time.perf_counter())[0]
     assert 60 < bound <= problem.evaluate(path).turns
+
+
+# --- the cycle-cover bound --------------------------------------------------
+
+
+@pytest.mark.parametrize("name,optimum", [("vineyard-area3", 11), ("T-63", 13), ("holes-60-s11", 19),
+                                          ("star-30-s11", 13), ("blocks-40-s11", 17)])
+def test_cycle_cover_bound_reaches_proven_optima(name, optimum, load):
+    inst = load(name)
+    problem = inst.problem()
+    ends = (problem.start, problem.end)
+    assert cycle_cover_bound(inst.grid, ends=ends) == optimum
+    assert turn_lower_bound(inst.grid, ends=ends) == optimum
+    # the line cover alone is weaker on every one of these
+    assert line_cover_bound(inst.grid, ends=ends)[0] < optimum
+
+
+def test_a_path_is_a_feasible_point_of_the_cycle_cover_programme(load):
+    # the programme's rows hold for the passages of a real path, at the path's turns
+    inst = load("holes-60-s11")
+    problem = inst.problem(CostModel(objective="turns"))
+    path = plan_exact(problem, rng=np.random.default_rng(0), stop=Stop(time_limit=20)).path
+    prog = cycle_cover_programme(problem.grid, (problem.start, problem.end))
+    nb = problem.grid.neighbours
+    code = {(int(u), int(v)): d for u in range(problem.n) for d in range(8) if (v := nb[u, d]) >= 0}
+    x = np.zeros(len(prog.c))
+    index = {(int(c), int(a), int(b)): i for i, (c, a, b) in enumerate(zip(prog.cell, prog.first, prog.second))}
+    for k, c in enumerate(path):
+        dirs = sorted(code[(int(c), int(w))] for w in (path[k - 1] if k else -1, path[k + 1] if k + 1 < len(path) else -1)
+                      if w >= 0)
+        x[index[(int(c), dirs[0], dirs[1] if len(dirs) == 2 else -1)]] = 1.0
+    assert np.allclose(prog.a @ x, prog.b)
+    assert prog.c @ x == problem.evaluate(path).turns
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(mask=polygon_masks(max_side=9), conn=st.sampled_from([4, 8]), seed=st.integers(0, 2**16))
+def test_any_multipliers_give_a_bound_below_every_path(mask, conn, seed):
+    grid = largest_part(Grid.from_mask(mask, conn))
+    if grid.n < 3 or grid.n > 40:
+        return
+    cells = boundary_cells(grid)
+    a, b = int(cells[0]), int(cells[len(cells) // 2])
+    if a == b:
+        return
+    problem = make_problem(grid, tuple(grid.cell_rc[a]), tuple(grid.cell_rc[b]), CostModel(objective="turns"))
+    try:
+        turns = plan_exact(problem, rng=np.random.default_rng(0), stop=Stop(time_limit=10)).turns
+    except NoPathError:
+        return
+    prog = cycle_cover_programme(grid, (a, b))
+    y = np.random.default_rng(seed).normal(0.0, 1.0, size=len(prog.b))
+    assert lagrangian_bound(prog, y) <= turns + 1e-9
+    assert cycle_cover_bound(grid, ends=(a, b)) <= turns
+
+
+def test_large_areas_get_the_cycle_cover_bound_from_pdlp():
+    yy, xx = np.mgrid[0:40, 0:50]
+    grid = Grid.from_mask(((xx - 25) / 25.5) ** 2 + ((yy - 20) / 20.5) ** 2 <= 1.0, 8)
+    assert grid.n > CC_SIMPLEX_CELLS
+    rc = grid.cell_rc
+    problem = make_problem(grid, tuple(rc[0].tolist()), tuple(rc[-1].tolist()), CostModel(objective="turns"))
+    ends = (problem.start, problem.end)
+    t = time.perf_counter()
+    bound = cycle_cover_bound(grid, ends=ends)
+    assert time.perf_counter() - t < 20
+    from aerocover.planners.construct import construct_paths
+
+    path = construct_paths(problem, np.random.default_rng(0), deadline=time.perf_counter())[0]
+    assert line_cover_bound(grid, ends=ends)[0] < bound <= problem.evaluate(path).turns

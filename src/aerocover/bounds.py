@@ -29,7 +29,17 @@ The bound is the integer programme
 solved by HiGHS (:func:`scipy.optimize.milp`) within a time limit; where it
 does not finish, its proven dual bound is used, and on large areas (more
 than ``LP_CELLS`` cells, where the integer programme's root alone takes
-seconds) the linear relaxation, so the result is always valid. See Arkin et
+seconds) the linear relaxation, so the result is always valid.
+
+A second bound comes from the *cycle-cover* relaxation (Fekete and Krupke
+2019, "Practical methods for computing large covering tours and cycle covers
+with turn cost", ALENEX): every cell chooses how the path passes it (in from
+one neighbour, out to another), the choices agree on every edge, and each
+choice that does not go straight on costs a turn. A coverage path is such a
+choice; so is a path plus disjoint cycles, which is why it is a relaxation.
+Its linear programme captures what the line cover misses (staircase
+boundaries, holes, where the ends lie) and is usually the stronger of the
+two; :func:`turn_lower_bound` takes the larger. See Arkin et
 al. (2005), "Optimal covering tours with turn costs", SIAM J. Comput. 35(3),
 and Fekete and Krupke (2018/2019) on covering tours with turn costs, for why
 the minimum-turn problem itself is NP-hard.
@@ -39,6 +49,7 @@ from __future__ import annotations
 
 import functools
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import sparse
@@ -207,15 +218,18 @@ def _lp_bound(c: np.ndarray, constraints: list[LinearConstraint], upper: np.ndar
 def turn_lower_bound(grid: Grid, time_limit: float = 2.0, ends: tuple[int, int] | None = None) -> int:
     """The fewest turns any coverage path of ``grid`` can have (a valid bound).
 
-    ``ends`` (take-off and landing cell indices) sharpens the corner rule;
-    without them any two corner cells are assumed to be the ends.
+    The larger of the line-cover bound (its integer programme within
+    ``time_limit`` seconds) and :func:`cycle_cover_bound`. ``ends`` (take-off
+    and landing cell indices) sharpens both; without them any two cells may
+    be the ends.
 
     Examples
     --------
     >>> turn_lower_bound(Grid.from_strings(["......"] * 4))
     6
     """
-    return _bound(grid, float(time_limit), _ends(ends))[0]
+    ends = _ends(ends)
+    return max(_bound(grid, float(time_limit), ends)[0], _cycle_bound(grid, CC_SECONDS, ends))
 
 
 def line_cover_bound(grid: Grid, time_limit: float = 2.0, ends: tuple[int, int] | None = None) -> tuple[int, bool]:
@@ -225,3 +239,182 @@ def line_cover_bound(grid: Grid, time_limit: float = 2.0, ends: tuple[int, int] 
 
 def _ends(ends) -> tuple[int, int] | None:
     return None if ends is None else (int(ends[0]), int(ends[1]))
+
+
+# --- the cycle-cover relaxation ---------------------------------------------
+
+#: Up to this many cells the cycle-cover programme goes to HiGHS's simplex
+#: (and, up to ``CC_IP_CELLS``, its integer version for a short time); above,
+#: to the first-order solver PDLP.
+CC_SIMPLEX_CELLS = 400
+CC_IP_CELLS = 160
+CC_IP_SECONDS = 1.0
+#: PDLP's iteration cap (deterministic; a time cap guards it as well).
+CC_ITERATIONS = 40000
+#: PDLP's relative and absolute optimality tolerance.
+CC_TOLERANCE = 1e-4
+#: Seconds the cycle-cover programme may take inside :func:`turn_lower_bound`.
+CC_SECONDS = 60.0
+
+
+@dataclass(frozen=True)
+class CycleCoverProgramme:
+    """``min c x  s.t.  A x = b, 0 <= x <= 1`` over the passages of a grid.
+
+    A *passage* is what a path does at one cell: it enters from the
+    neighbour in direction ``first`` and leaves towards ``second`` (the pair
+    is unordered), or, at a path end, uses the single direction ``first``
+    (``second == -1``). ``cell`` holds the passage's cell.
+    """
+
+    c: np.ndarray
+    a: sparse.csr_matrix
+    b: np.ndarray
+    cell: np.ndarray
+    first: np.ndarray
+    second: np.ndarray
+
+
+def cycle_cover_programme(grid: Grid, ends: tuple[int, int] | None) -> CycleCoverProgramme:
+    """The cycle-cover relaxation with turn costs (Fekete and Krupke 2019).
+
+    Every cell takes exactly one passage; where a passage at ``u`` uses the
+    edge to its neighbour ``v``, the passage at ``v`` uses it too. A coverage
+    path is such a choice, with the take-off and landing cells (any two
+    cells, where ``ends`` is ``None``) taking single-direction passages, and
+    its turns are the passages that do not go straight on; the other
+    choices add disjoint cycles. The cost of a passage is 1 unless it is
+    straight, so the programme's optimum is at most any path's turns.
+    """
+    nb = grid.neighbours
+    n = grid.n
+    dirs = [d for d in range(8) if grid.connectivity == 8 or d % 2 == 0]
+    cells = np.arange(n)
+    is_end = np.zeros(n, dtype=bool)
+    if ends is not None:
+        is_end[list(ends)] = True
+    cell, first, second, cost = [], [], [], []
+    for i, a in enumerate(dirs):
+        for b in dirs[i + 1:]:
+            ok = (nb[:, a] >= 0) & (nb[:, b] >= 0) & ~is_end
+            idx = cells[ok]
+            cell.append(idx)
+            first.append(np.full(len(idx), a))
+            second.append(np.full(len(idx), b))
+            cost.append(np.full(len(idx), 0.0 if b - a == 4 else 1.0))
+    single = is_end if ends is not None else np.ones(n, dtype=bool)
+    for a in dirs:
+        idx = cells[single & (nb[:, a] >= 0)]
+        cell.append(idx)
+        first.append(np.full(len(idx), a))
+        second.append(np.full(len(idx), -1))
+        cost.append(np.zeros(len(idx)))
+    cell = np.concatenate(cell)
+    first = np.concatenate(first)
+    second = np.concatenate(second)
+    m = len(cell)
+    # one row per cell, one per undirected edge (+1 from its lower direction code's side)
+    edge = np.full((n, 8), -1, dtype=np.int64)
+    count = n
+    for d in dirs:
+        if d >= 4:
+            continue
+        v = nb[:, d]
+        ok = v >= 0
+        ids = count + np.arange(int(ok.sum()))
+        count += len(ids)
+        edge[ok, d] = ids
+        edge[v[ok], d + 4] = ids
+    rows = [cell]
+    cols = [np.arange(m)]
+    vals = [np.ones(m)]
+    for d in (first, second):
+        used = d >= 0
+        rows.append(edge[cell[used], d[used]])
+        cols.append(np.flatnonzero(used))
+        vals.append(np.where(d[used] < 4, 1.0, -1.0))
+    b = np.zeros(count)
+    b[:n] = 1.0
+    if ends is None:  # exactly two path ends somewhere
+        rows.append(np.full(int((second < 0).sum()), count))
+        cols.append(np.flatnonzero(second < 0))
+        vals.append(np.ones(int((second < 0).sum())))
+        b = np.append(b, 2.0)
+        count += 1
+    a = sparse.csr_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(count, m)
+    )
+    return CycleCoverProgramme(np.concatenate(cost), a, b, cell, first, second)
+
+
+def lagrangian_bound(prog: CycleCoverProgramme, y: np.ndarray) -> float:
+    """A valid lower bound from any multipliers ``y`` of the equality rows.
+
+    For ``0 <= x <= 1`` and ``A x = b``: ``c x = b y + (c - A^T y) x >= b y +
+    sum(min(0, c - A^T y))``, whatever ``y`` is, so an approximate dual
+    from any solver gives a bound that is exact arithmetic away from valid.
+    """
+    reduced = prog.c - prog.a.T @ y
+    return float(prog.b @ y + np.minimum(reduced, 0.0).sum())
+
+
+def _pdlp_duals(prog: CycleCoverProgramme, tolerance: float, time_limit: float) -> np.ndarray:
+    from ortools.pdlp import solvers_pb2
+    from ortools.pdlp.python import pdlp
+
+    qp = pdlp.QuadraticProgram()
+    qp.objective_vector = prog.c
+    qp.constraint_lower_bounds = prog.b
+    qp.constraint_upper_bounds = prog.b
+    qp.variable_lower_bounds = np.zeros(len(prog.c))
+    qp.variable_upper_bounds = np.ones(len(prog.c))
+    qp.constraint_matrix = prog.a.tocsc()
+    params = solvers_pb2.PrimalDualHybridGradientParams()
+    crit = params.termination_criteria
+    crit.simple_optimality_criteria.eps_optimal_relative = tolerance
+    crit.simple_optimality_criteria.eps_optimal_absolute = tolerance
+    crit.iteration_limit = CC_ITERATIONS
+    crit.time_sec_limit = time_limit
+    params.num_threads = 1
+    result = pdlp.primal_dual_hybrid_gradient(qp, params)
+    return np.asarray(result.dual_solution, dtype=float)
+
+
+@functools.lru_cache(maxsize=64)
+def _cycle_bound(grid: Grid, time_limit: float, ends: tuple[int, int] | None) -> int:
+    if grid.n <= 2:
+        return 0
+    prog = cycle_cover_programme(grid, ends)
+    if grid.n <= CC_SIMPLEX_CELLS:
+        res = linprog(prog.c, A_eq=prog.a, b_eq=prog.b, bounds=(0, 1), method="highs-ds")
+        if res.status != 0:
+            return 0
+        best = lagrangian_bound(prog, np.asarray(res.eqlin.marginals, dtype=float))
+        if grid.n <= CC_IP_CELLS:
+            ip = milp(prog.c, constraints=LinearConstraint(prog.a, prog.b, prog.b),
+                      integrality=np.ones(len(prog.c)), bounds=Bounds(0, 1),
+                      options={"time_limit": min(time_limit, CC_IP_SECONDS), "disp": False})
+            dual = ip.fun if ip.status == 0 else getattr(ip, "mip_dual_bound", None)
+            if dual is not None and np.isfinite(dual):
+                best = max(best, float(dual))
+    else:
+        best = lagrangian_bound(prog, _pdlp_duals(prog, CC_TOLERANCE, max(time_limit, 1.0)))
+    return max(math.ceil(best - 1e-6), 0)
+
+
+def cycle_cover_bound(grid: Grid, time_limit: float = 60.0, ends: tuple[int, int] | None = None) -> int:
+    """The cycle-cover bound on turns (:func:`cycle_cover_programme`).
+
+    Solved by HiGHS on small areas (with the integer programme for up to a
+    second on the smallest) and by PDLP (Applegate et al. 2021, "Practical
+    large-scale linear programming using primal-dual hybrid gradient") on
+    large ones, within ``time_limit`` seconds; the bound is always
+    :func:`lagrangian_bound` of the duals found, so it stays valid however
+    early the solver stops.
+
+    Examples
+    --------
+    >>> cycle_cover_bound(Grid.from_strings(["......"] * 4))
+    6
+    """
+    return _cycle_bound(grid, float(time_limit), _ends(ends))

@@ -6,7 +6,11 @@ fewer) then go to the CP-SAT model of :mod:`aerocover.planners.exact`,
 hinted with the best of them, for a share of the time limit; where CP-SAT
 proves the optimum, that is the answer. Otherwise the better of CP-SAT's
 incumbent and the constructed path is improved by large neighbourhood
-search (:mod:`aerocover.planners.improve`) for the rest of the time. ``Result.extra["ran"]`` says which parts ran and ``message`` says it
+search (:mod:`aerocover.planners.improve`) for the rest of the time. Under
+the ``turns`` objective on small areas, the lower bound of
+:func:`aerocover.bounds.turn_lower_bound` is computed first and ends the
+search as soon as a path meets it (that path is optimal).
+``Result.extra["ran"]`` says which parts ran and ``message`` says it
 in words; the gap to the lower bound is added by
 :func:`aerocover.planners.solve`.
 
@@ -140,14 +144,30 @@ def plan_auto(
                                  deadline=time.perf_counter() + share * max(deadline - time.perf_counter(), 0.0))
     start_path = min(candidates, key=lambda p: surrogate_cost(problem, p))
     exact_note = ""
+    # under the turns objective the lower bound is a target: a path that meets it is optimal
+    lower = None
+    if small and problem.cost.objective == "turns":
+        from ..bounds import turn_lower_bound
+
+        lower = float(turn_lower_bound(problem.grid, ends=(problem.start, problem.end)))
+    goal = stop.target if lower is None else max(lower, stop.target if stop.target is not None else lower)
+    if lower is not None and problem.objective(start_path) <= lower:
+        return make_result(problem, start_path, planner="auto", status="optimal", bound=lower, params=params,
+                           message=f"sweep construction met the lower bound in {time.perf_counter() - t0:.2f} s",
+                           extra={"ran": ran})
     if small:
         limit = min(params.exact_share * budget, params.exact_time, max(deadline - time.perf_counter(), 0.01))
         ran.append("exact")
-        path, code, bound, wall = _exact(problem, start_path, streams[0], limit, stop.target)
+        path, code, bound, wall = _exact(problem, start_path, streams[0], limit, goal)
         exact_objective = problem.cost.objective in ("turns", "weighted")
-        if code == "OPTIMAL" or (stop.target is not None and stop.reached(problem.objective(path))):
-            what = ("proved optimal" if exact_objective else "proved optimal for the flight-time surrogate") \
-                if code == "OPTIMAL" else "reached the target"
+        at_bound = lower is not None and problem.objective(path) <= lower
+        if code == "OPTIMAL" or at_bound or (stop.target is not None and stop.reached(problem.objective(path))):
+            if code == "OPTIMAL":
+                what = "proved optimal" if exact_objective else "proved optimal for the flight-time surrogate"
+            elif at_bound:
+                what, code, bound = "met the lower bound", "OPTIMAL", lower
+            else:
+                what = "reached the target"
             return make_result(
                 problem, path, planner="auto", status="optimal" if code == "OPTIMAL" and exact_objective else "feasible",
                 bound=bound if exact_objective else None, params=params,
@@ -158,14 +178,15 @@ def plan_auto(
             start_path = path
         exact_note = f"CP-SAT not proven in {limit:.3g} s; "
     target = None
-    if stop.target is not None and problem.cost.objective != "time":
-        target = stop.target - (problem.cost.k2 if problem.cost.objective == "weighted" else 0.0)
+    if goal is not None and problem.cost.objective != "time":
+        target = goal - (problem.cost.k2 if problem.cost.objective == "weighted" else 0.0)
     ran.append("lns")
     path, stats = improve(problem, start_path, rng=streams[2], deadline=deadline, params=lns,
                           target=target, max_windows=stop.max_iterations, callback=callback)
     t, v = stats.pop("trace")
     exact_objective = problem.cost.objective in ("turns", "weighted")
-    status = "optimal" if stats["whole"] and exact_objective else "feasible"
+    status = "optimal" if (stats["whole"] and exact_objective) or (
+        lower is not None and problem.objective(path) <= lower) else "feasible"
     return make_result(
         problem, path, planner="auto", status=status, params=params,
         history=History(best=v, mean=v),

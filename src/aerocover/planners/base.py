@@ -89,7 +89,7 @@ class Result:
     bound : float or None
         A proven lower bound on the objective, where the planner has one.
     lower_bound : int or None
-        The line-cover lower bound on turns (:mod:`aerocover.bounds`).
+        A lower bound on turns (:func:`aerocover.bounds.turn_lower_bound`).
     """
 
     path: np.ndarray
