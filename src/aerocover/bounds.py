@@ -254,7 +254,7 @@ CC_ITERATIONS = 40000
 #: PDLP's relative and absolute optimality tolerance.
 CC_TOLERANCE = 1e-4
 #: Seconds the cycle-cover programme may take inside :func:`turn_lower_bound`.
-CC_SECONDS = 60.0
+CC_SECONDS = 120.0
 
 
 @dataclass(frozen=True)
@@ -375,7 +375,7 @@ def _pdlp_duals(prog: CycleCoverProgramme, tolerance: float, time_limit: float) 
     crit.simple_optimality_criteria.eps_optimal_absolute = tolerance
     crit.iteration_limit = CC_ITERATIONS
     crit.time_sec_limit = time_limit
-    params.num_threads = 1
+    params.num_threads = 2
     result = pdlp.primal_dual_hybrid_gradient(qp, params)
     return np.asarray(result.dual_solution, dtype=float)
 
