@@ -117,7 +117,7 @@ def _load_builtin() -> None:
 
 
 #: Modules of the built-in planners, imported on first use.
-BUILTIN = ["harmony", "wavefront", "boustrophedon", "exact", "construct", "improve", "auto"]
+BUILTIN = ["harmony", "wavefront", "boustrophedon", "exact", "cover", "construct", "improve", "auto"]
 
 __all__ = [
     "PLANNERS",
