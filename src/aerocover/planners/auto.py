@@ -47,6 +47,11 @@ class AutoParams:
     ----------
     exact_cells : int
         Areas up to this many cells go to CP-SAT first.
+    construct_share : float
+        Share of the time limit the sweep constructor's restarts may use on
+        larger areas (the rest goes to LNS). Restarts pay: on nl-arable-5m
+        the best of 6 s of them has 331 turns, of 15 s 315, where the
+        first sweep has 505 and a minute of LNS from it reaches 464.
     exact_share : float
         Share of the time limit CP-SAT may use there.
     exact_time : float
@@ -69,6 +74,7 @@ class AutoParams:
     cover_cells: int = 120
     cover_share: float = 0.75
     shared_workers: int = 1
+    construct_share: float = 0.25
     exact_time: float = 5.0
     lns: LnsParams | None = None
 
@@ -77,6 +83,8 @@ class AutoParams:
             raise InputError("exact_cells must be >= 0")
         if not 0.0 < self.exact_share <= 1.0:
             raise InputError("exact_share must lie in (0, 1]")
+        if not 0.0 < self.construct_share < 1.0:
+            raise InputError("construct_share must lie in (0, 1)")
         if self.cover_cells < 0 or not 0.0 < self.cover_share <= 1.0:
             raise InputError("cover_cells must be >= 0 and cover_share must lie in (0, 1]")
         if not self.exact_time > 0:
@@ -160,7 +168,7 @@ def plan_auto(
     streams = rng.spawn(3)
     ran: list[str] = ["construct"]
     small = problem.n <= params.exact_cells
-    share = 0.02 if small else 0.1  # of the budget, for more sweep variants
+    share = 0.02 if small else params.construct_share  # of the budget, for sweep restarts
     candidates = construct_paths(problem, streams[1], lns.construct,
                                  deadline=time.perf_counter() + share * max(deadline - time.perf_counter(), 0.0))
     start_path = min(candidates, key=lambda p: surrogate_cost(problem, p))

@@ -58,9 +58,16 @@ class ConstructParams:
         Sweep axes to try, as direction codes (0 rows, 2 columns, 1 and 3 the
         diagonals); ``None`` means all the grid's connectivity allows.
     attempts : int
-        Random tie-break restarts per axis and sweep sense after the first
-        (an attempt that succeeds needs about ``n`` steps; one that does not
-        rarely recovers by backtracking, so restarts beat a larger budget).
+        Random tie-break restarts per axis and sweep sense after the first.
+        Tie-breaks change the whole sweep: on nl-arable-5m, 20 restarts of
+        the column sweep range from 325 to over 900 turns (median 652), so
+        every sweep that gets through keeps restarting until ``attempts``
+        or the time budget is spent, and the best path is kept. (An attempt
+        that succeeds needs about ``n`` steps; one that does not rarely
+        recovers by backtracking, so restarts beat a larger step budget.)
+    give_up : int
+        Once some path is found, a sweep that has failed this many attempts
+        without one success is not tried again.
     max_steps : int or None
         Moves plus undos one attempt may take; ``None`` means ``2 n + 2000``.
     cp_sat_cells : int
@@ -71,7 +78,8 @@ class ConstructParams:
     """
 
     axes: tuple[int, ...] | None = None
-    attempts: int = 12
+    attempts: int = 40
+    give_up: int = 3
     max_steps: int | None = None
     cp_sat_cells: int = 400
     time_budget: float = 5.0
@@ -81,6 +89,8 @@ class ConstructParams:
             raise InputError(f"sweep axes must be direction codes 0 to 3, not {self.axes!r}")
         if self.attempts < 0:
             raise InputError(f"attempts must be >= 0, not {self.attempts!r}")
+        if self.give_up < 1:
+            raise InputError(f"give_up must be >= 1, not {self.give_up!r}")
         if not self.time_budget > 0:
             raise InputError(f"time_budget must be positive, not {self.time_budget!r}")
         if self.max_steps is not None and self.max_steps < 1:
@@ -386,8 +396,9 @@ def construct_paths(problem: Problem, rng: np.random.Generator, params: Construc
     """The distinct coverage paths the sweep attempts found, best surrogate cost first.
 
     Each axis and sweep sense is tried first with ties broken by direction
-    code, then with random tie-breaks (one child stream each) until it
-    succeeds or ``params.attempts`` are spent. Raises :class:`NoPathError`
+    code, then with random tie-breaks (one child stream each), round after
+    round, until ``params.attempts`` rounds are spent or, once a path is
+    found, ``deadline`` has passed. Raises :class:`NoPathError`
     with the reason where :func:`diagnose` finds one; on areas of up to
     ``params.cp_sat_cells`` cells where every attempt failed, CP-SAT decides.
     """
@@ -410,22 +421,26 @@ def construct_paths(problem: Problem, rng: np.random.Generator, params: Construc
     variants = [(a, rev) for a in axes for rev in (False, True)]
     streams = rng.spawn(len(variants))
     found: dict[bytes, tuple[float, int, np.ndarray]] = {}
-    succeeded: set[int] = set()
+    wins = np.zeros(len(variants), dtype=np.int64)
+    tries = np.zeros(len(variants), dtype=np.int64)
     for round_ in range(1 + params.attempts):
         for i, (axis, rev) in enumerate(variants):
-            if i in succeeded or (found and time.perf_counter() > deadline):
-                continue
+            if found and time.perf_counter() > deadline:
+                break
+            if found and wins[i] == 0 and tries[i] >= params.give_up:
+                continue  # this sweep does not get through here; the others do
             noise = streams[i].random(n) if round_ > 0 else np.zeros(n)
             a, b = (problem.end, problem.start) if rev else (problem.start, problem.end)
             path, _ = _sweep_dfs(nb, ring, conn8, a, b, axis, 1, noise, max_steps)
+            tries[i] += 1
             if len(path) == n:
                 if rev:
                     path = np.ascontiguousarray(path[::-1])
-                succeeded.add(i)
+                wins[i] += 1
                 key = path.tobytes()
                 if key not in found:
                     found[key] = (surrogate_cost(problem, path), i, path)
-        if len(succeeded) == len(variants) or (found and time.perf_counter() > deadline):
+        if found and time.perf_counter() > deadline:
             break
     paths = sorted(found.values(), key=lambda t: (t[0], t[1]))
     if not paths and n <= params.cp_sat_cells:
