@@ -78,9 +78,9 @@ def test_the_reason_is_given_where_no_path_exists():
 
 
 def test_cp_sat_decides_small_areas_the_sweeps_cannot():
-    # two blocks joined through one cell, take-off and landing in the same block:
+    # a ring of ten cells: no dead end, no cut cell, yet no path joins these two cells;
     # no cheap test sees it, the sweeps fail, CP-SAT proves it
-    problem = make_problem(Grid.from_strings(["..#..", ".....", "..#.."]), (0, 0), (2, 0))
+    problem = make_problem(Grid.from_strings(["....", ".##.", "...."]), (0, 1), (1, 3))
     from aerocover import diagnose
 
     assert diagnose(problem) is None

@@ -10,7 +10,7 @@ from aerocover.errors import NoPathError
 from aerocover.fleet import FleetParams, make_fleet, plan_fleet
 from aerocover.fleet.feasible import articulation_cells, cut_obstruction
 from aerocover.grid import Grid, components
-from aerocover.planners import solve
+from aerocover.planners import Stop
 from aerocover.problem import Problem, check_path, diagnose, read_instance
 
 from conftest import instance_path
@@ -46,19 +46,22 @@ def test_articulation_cells_are_the_cells_that_split_the_area(problem):
 
 
 def test_a_cut_reason_is_never_wrong():
-    """Where the cut test says no path, the exact planner proves it (on cases diagnose passes)."""
+    """Where the cut test is diagnose's reason, the exact model (run past diagnose) proves it."""
+    from aerocover.planners.exact import plan_exact
+
     flagged = 0
     for problem in random_cases(300, seed=11):
-        if diagnose(problem) is not None:
+        found = diagnose(problem)
+        if found is None:
+            assert cut_obstruction(problem) == (None, 0)
             continue
-        reason, stranded = cut_obstruction(problem)
-        if reason is None:
-            assert stranded == 0
-            continue
+        reason, stranded = cut_obstruction(problem) if "disconnected" not in found else (None, 0)
+        if reason is None or reason != found:
+            continue  # an earlier, cheaper reason
         flagged += 1
         assert stranded > 0
         with pytest.raises(NoPathError) as e:
-            solve(problem, "exact", rng=0)
+            plan_exact(problem, rng=np.random.default_rng(0), stop=Stop(time_limit=20))
         assert e.value.proven
     assert flagged >= 3  # the cases exercise the test
 

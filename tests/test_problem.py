@@ -108,3 +108,15 @@ def test_diagnose_checks_four_connected_parity():
     # 2x3: equal colours, ends must differ
     assert "parity" in diagnose(square(2, 3, 4, (0, 0), (1, 1)))
     assert diagnose(square(2, 3, 4, (0, 0), (1, 0))) is None
+
+
+def test_diagnose_finds_lobes_behind_a_cut_cell():
+    # three cells hang on the neck [1, 3]; both ends lie on the other side
+    lobe = make_problem(Grid.from_strings(["##...##", "###.###", ".......", "......."]), (3, 0), (3, 6))
+    assert "only link to 3 cell(s)" in diagnose(lobe)
+    # the same neck between take-off and landing is crossed once, as a path must
+    through = make_problem(Grid.from_strings(["##...##", "###.###", ".......", "......."]), (0, 2), (3, 6))
+    assert diagnose(through) is None
+    # a take-off cell that joins two pieces
+    hub = make_problem(Grid.from_strings(["..#..", "..#..", "....."]), (2, 2), (0, 0))
+    assert "take-off cell [2, 2] joins 2 pieces" in diagnose(hub)

@@ -215,13 +215,15 @@ def _lp_bound(c: np.ndarray, constraints: list[LinearConstraint], upper: np.ndar
     return max(math.ceil(res.fun - 1e-6) - 1, 0)
 
 
-def turn_lower_bound(grid: Grid, time_limit: float = 2.0, ends: tuple[int, int] | None = None) -> int:
+def turn_lower_bound(grid: Grid, time_limit: float = 2.0, ends: tuple[int, int] | None = None,
+                     integer: bool = True) -> int:
     """The fewest turns any coverage path of ``grid`` can have (a valid bound).
 
     The larger of the line-cover bound (its integer programme within
     ``time_limit`` seconds) and :func:`cycle_cover_bound`. ``ends`` (take-off
     and landing cell indices) sharpens both; without them any two cells may
-    be the ends.
+    be the ends. ``integer=False`` leaves out the cycle cover's integer
+    programme (up to a second on small areas) and keeps its relaxation.
 
     Examples
     --------
@@ -229,7 +231,7 @@ def turn_lower_bound(grid: Grid, time_limit: float = 2.0, ends: tuple[int, int] 
     6
     """
     ends = _ends(ends)
-    return max(_bound(grid, float(time_limit), ends)[0], _cycle_bound(grid, CC_SECONDS, ends))
+    return max(_bound(grid, float(time_limit), ends)[0], _cycle_bound(grid, CC_SECONDS, ends, bool(integer)))
 
 
 def line_cover_bound(grid: Grid, time_limit: float = 2.0, ends: tuple[int, int] | None = None) -> tuple[int, bool]:
@@ -381,7 +383,7 @@ def _pdlp_duals(prog: CycleCoverProgramme, tolerance: float, time_limit: float) 
 
 
 @functools.lru_cache(maxsize=64)
-def _cycle_bound(grid: Grid, time_limit: float, ends: tuple[int, int] | None) -> int:
+def _cycle_bound(grid: Grid, time_limit: float, ends: tuple[int, int] | None, integer: bool = True) -> int:
     if grid.n <= 2:
         return 0
     prog = cycle_cover_programme(grid, ends)
@@ -390,7 +392,7 @@ def _cycle_bound(grid: Grid, time_limit: float, ends: tuple[int, int] | None) ->
         if res.status != 0:
             return 0
         best = lagrangian_bound(prog, np.asarray(res.eqlin.marginals, dtype=float))
-        if grid.n <= CC_IP_CELLS:
+        if integer and grid.n <= CC_IP_CELLS:
             ip = milp(prog.c, constraints=LinearConstraint(prog.a, prog.b, prog.b),
                       integrality=np.ones(len(prog.c)), bounds=Bounds(0, 1),
                       options={"time_limit": min(time_limit, CC_IP_SECONDS), "disp": False})

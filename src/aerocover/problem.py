@@ -146,8 +146,11 @@ def diagnose(problem: Problem) -> str | None:
 
     Checks the necessary conditions that are cheap to test: take-off and
     landing distinct, one connected area, no dead-end cell (one neighbour)
-    other than the two ends, and on 4-connected grids the chessboard parity.
-    ``None`` does not prove that a path exists.
+    other than the two ends, on 4-connected grids the chessboard parity, and
+    the cut cells (:func:`aerocover.fleet.feasible.cut_obstruction`: a
+    path crosses a cell that splits the area only once, so such a cell must
+    separate the take-off from the landing and nothing else). ``None`` does
+    not prove that a path exists.
     """
     grid = problem.grid
     n = grid.n
@@ -179,7 +182,16 @@ def diagnose(problem: Problem) -> str | None:
             major = 1 if black > white else 0
             if cs != major or ce != major:
                 return "4-connected parity: with an odd cell count both take-off and landing must lie on the majority chessboard colour"
+    from .fleet.feasible import articulation_cells, cut_obstruction  # here: fleet imports this module
+
+    cuts = articulation_cells(grid)
+    if len(cuts) * n <= CUT_CHECK_WORK:  # one labelling of the area per cut cell
+        return cut_obstruction(problem)[0]
     return None
+
+
+#: Cut cells times cells above which :func:`diagnose` skips the cut-cell test.
+CUT_CHECK_WORK = 50_000_000
 
 
 # ----------------------------------------------------------------------------

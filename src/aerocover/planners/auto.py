@@ -11,9 +11,9 @@ hinted with the best of them, for a share of the time limit; where CP-SAT
 proves the optimum, that is the answer. Otherwise the better of CP-SAT's
 incumbent and the constructed path is improved by large neighbourhood
 search (:mod:`aerocover.planners.improve`) for the rest of the time. Under
-the ``turns`` objective on small areas, a lower bound (the cycle-cover
-programme's, else :func:`aerocover.bounds.turn_lower_bound`) ends the
-search as soon as a path meets it (that path is optimal).
+the ``turns`` objective, where the cycle-cover programme ran without
+closing, its bound ends the later search as soon as a path meets it (that
+path is optimal).
 ``Result.extra["ran"]`` says which parts ran and ``message`` says it
 in words; the gap to the lower bound is added by
 :func:`aerocover.planners.solve`.
@@ -72,7 +72,7 @@ class AutoParams:
     exact_cells: int = 200
     exact_share: float = 0.6
     cover_cells: int = 120
-    cover_share: float = 0.75
+    cover_share: float = 0.85
     shared_workers: int = 1
     construct_share: float = 0.25
     exact_time: float = 5.0
@@ -217,11 +217,6 @@ def plan_auto(
         exact_note = f"subtour cuts not closed in {limit:.3g} s; "
         if out.bound is not None and problem.cost.objective == "turns":
             lower = float(math.ceil(out.bound - 1e-6))
-    # under the turns objective the lower bound is a target: a path that meets it is optimal
-    if small and lower is None and problem.cost.objective == "turns":
-        from ..bounds import turn_lower_bound
-
-        lower = float(turn_lower_bound(problem.grid, ends=(problem.start, problem.end)))
     goal = stop.target if lower is None else max(lower, stop.target if stop.target is not None else lower)
     if lower is not None and problem.objective(start_path) <= lower:
         return make_result(problem, start_path, planner="auto", status="optimal", bound=lower, params=params,
