@@ -63,7 +63,7 @@ def budget(inst) -> float:
 def run(problem, planner: str, seed: int, limit: float):
     """``(result or None, seconds, reason)`` of one run."""
     if problem.n <= AutoParams().exact_cells:
-        # auto computes the bound itself on small areas: let it pay for that in its seconds
+        # on small areas solve() pays for its bound in the seconds, as a caller of solve() does
         bounds._bound.cache_clear()
         bounds._cycle_bound.cache_clear()
     t0 = time.perf_counter()
@@ -165,7 +165,7 @@ def main() -> None:
         f"2 cores (load average {os.getloadavg()[1]:.1f} over the last 5 minutes at the end), objective `turns`. `auto` runs seeds 0 to {args.seeds - 1} "
         f"(0 to {args.big_seeds - 1} above 1,000 cells) with a time limit of the target's seconds T "
         "less min(2.5, T / 4) for the lower bound computed after it; the other "
-        "planners run once with the same limit. Seconds are the planner's wall-clock time. The bound "
+        "planners run once with the same limit. Seconds are the wall-clock time of `solve()`: on instances of up to 200 cells it includes the lower bound computed after the planner (the bound's cache is cleared before each run there), above that the bound is already cached. The bound "
         "(`aerocover.bounds.turn_lower_bound`, with the take-off and landing cells) is computed once per "
         "instance, before the runs, and its seconds are given beside it; it is the larger of the line-cover "
         "bound (`line`; `*`: its integer programme was not solved, so its dual bound or, above 3,000 cells, "
