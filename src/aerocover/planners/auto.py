@@ -51,7 +51,9 @@ class AutoParams:
         Share of the time limit the sweep constructor's restarts may use on
         larger areas (the rest goes to LNS). Restarts pay: on nl-arable-5m
         the best of 6 s of them has 331 turns, of 15 s 315, where the
-        first sweep has 505 and a minute of LNS from it reaches 464.
+        first sweep has 505 and a minute of LNS from it reaches 464
+        (measured with 57.5 s for the whole of ``auto``: 295 turns at 0.25,
+        346 at 0.1, 303 at 0.5).
     exact_share : float
         Share of the time limit CP-SAT may use there.
     exact_time : float
