@@ -215,15 +215,13 @@ def _lp_bound(c: np.ndarray, constraints: list[LinearConstraint], upper: np.ndar
     return max(math.ceil(res.fun - 1e-6) - 1, 0)
 
 
-def turn_lower_bound(grid: Grid, time_limit: float = 2.0, ends: tuple[int, int] | None = None,
-                     integer: bool = True) -> int:
+def turn_lower_bound(grid: Grid, time_limit: float = 2.0, ends: tuple[int, int] | None = None) -> int:
     """The fewest turns any coverage path of ``grid`` can have (a valid bound).
 
     The larger of the line-cover bound (its integer programme within
     ``time_limit`` seconds) and :func:`cycle_cover_bound`. ``ends`` (take-off
     and landing cell indices) sharpens both; without them any two cells may
-    be the ends. ``integer=False`` leaves out the cycle cover's integer
-    programme (up to a second on small areas) and keeps its relaxation.
+    be the ends.
 
     Examples
     --------
@@ -231,7 +229,7 @@ def turn_lower_bound(grid: Grid, time_limit: float = 2.0, ends: tuple[int, int] 
     6
     """
     ends = _ends(ends)
-    return max(_bound(grid, float(time_limit), ends)[0], _cycle_bound(grid, CC_SECONDS, ends, bool(integer)))
+    return max(_bound(grid, float(time_limit), ends)[0], _cycle_bound(grid, CC_SECONDS, ends))
 
 
 def line_cover_bound(grid: Grid, time_limit: float = 2.0, ends: tuple[int, int] | None = None) -> tuple[int, bool]:
@@ -383,7 +381,7 @@ def _pdlp_duals(prog: CycleCoverProgramme, tolerance: float, time_limit: float) 
 
 
 @functools.lru_cache(maxsize=64)
-def _cycle_bound(grid: Grid, time_limit: float, ends: tuple[int, int] | None, integer: bool = True) -> int:
+def _cycle_bound(grid: Grid, time_limit: float, ends: tuple[int, int] | None) -> int:
     if grid.n <= 2:
         return 0
     prog = cycle_cover_programme(grid, ends)
@@ -392,7 +390,7 @@ def _cycle_bound(grid: Grid, time_limit: float, ends: tuple[int, int] | None, in
         if res.status != 0:
             return 0
         best = lagrangian_bound(prog, np.asarray(res.eqlin.marginals, dtype=float))
-        if integer and grid.n <= CC_IP_CELLS:
+        if grid.n <= CC_IP_CELLS:
             ip = milp(prog.c, constraints=LinearConstraint(prog.a, prog.b, prog.b),
                       integrality=np.ones(len(prog.c)), bounds=Bounds(0, 1),
                       options={"time_limit": min(time_limit, CC_IP_SECONDS), "disp": False})
@@ -404,7 +402,7 @@ def _cycle_bound(grid: Grid, time_limit: float, ends: tuple[int, int] | None, in
     return max(math.ceil(best - 1e-6), 0)
 
 
-def cycle_cover_bound(grid: Grid, time_limit: float = 60.0, ends: tuple[int, int] | None = None) -> int:
+def cycle_cover_bound(grid: Grid, time_limit: float = CC_SECONDS, ends: tuple[int, int] | None = None) -> int:
     """The cycle-cover bound on turns (:func:`cycle_cover_programme`).
 
     Solved by HiGHS on small areas (with the integer programme for up to a

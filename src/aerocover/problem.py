@@ -186,7 +186,7 @@ def diagnose(problem: Problem) -> str | None:
 
     cuts = articulation_cells(grid)
     if len(cuts) * n <= CUT_CHECK_WORK:  # one labelling of the area per cut cell
-        return cut_obstruction(problem)[0]
+        return cut_obstruction(problem, cuts)[0]
     return None
 
 

@@ -72,14 +72,15 @@ def articulation_cells(grid: Grid) -> np.ndarray:
     return np.flatnonzero(cut)
 
 
-def cut_obstruction(problem: Problem) -> tuple[str | None, int]:
+def cut_obstruction(problem: Problem, cuts: np.ndarray | None = None) -> tuple[str | None, int]:
     """A cut-cell reason the problem has no coverage path, and the cells stranded.
 
     Returns ``(None, 0)`` where every cut cell is crossed as a path must
     cross it; otherwise the first reason found and the number of cells a
     path could not reach, summed over the offending cut cells (a cell
     beyond two such cells counts twice). Assumes the area is connected
-    (``diagnose`` says so first).
+    (``diagnose`` says so first). ``cuts``: the area's
+    :func:`articulation_cells`, where the caller has them.
 
     Examples
     --------
@@ -98,7 +99,7 @@ def cut_obstruction(problem: Problem) -> tuple[str | None, int]:
     s, e = problem.start, problem.end
     reason = None
     stranded = 0
-    for v in articulation_cells(grid).tolist():
+    for v in (articulation_cells(grid) if cuts is None else cuts).tolist():
         label = components(grid, without=v)
         sizes = np.bincount(label[label >= 0])
         rc = grid.cell_rc[v].tolist()

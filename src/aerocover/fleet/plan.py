@@ -267,8 +267,8 @@ class _Planner:
 
 
 def why_no_path(problem: Problem) -> str | None:
-    """:func:`~aerocover.problem.diagnose`, then the cut-cell test of :mod:`.feasible`."""
-    return diagnose(problem) or cut_obstruction(problem)[0]
+    """:func:`~aerocover.problem.diagnose`, which ends with the cut-cell test of :mod:`.feasible`."""
+    return diagnose(problem)
 
 
 def _badness(problem: Problem) -> int:
@@ -279,15 +279,11 @@ def _badness(problem: Problem) -> int:
     stranded beyond a cut cell, so that a repair move can be seen to help
     before the part is fixed.
     """
-    reason = diagnose(problem)
+    if diagnose(problem) is None:
+        return 0
     grid = problem.grid
     extra = int(components(grid).max())
-    stranded = 0
-    if extra == 0:
-        cut_reason, stranded = cut_obstruction(problem)
-        reason = reason or cut_reason
-    if reason is None:
-        return 0
+    stranded = cut_obstruction(problem)[1] if extra == 0 else 0
     ends = {problem.start, problem.end}
     dead = sum(1 for c in np.flatnonzero(grid.degree() <= 1).tolist() if c not in ends)
     bad = 1 + dead + extra + stranded

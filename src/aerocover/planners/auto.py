@@ -35,7 +35,7 @@ from ..errors import InputError, NoPathError
 from ..problem import Problem
 from . import register
 from .base import Callback, History, Result, Stop, make_result
-from .construct import construct_paths, surrogate_cost
+from .construct import construct_paths, restart_deadline, surrogate_cost
 from .improve import LnsParams, improve
 
 
@@ -99,7 +99,8 @@ def default_time_limit(n: int) -> float:
 
 
 def _exact(problem: Problem, hint: np.ndarray, rng: np.random.Generator, limit: float,
-           target: float | None, box: dict | None = None, workers: int = 8) -> tuple[np.ndarray, str, float | None, float]:
+           target: float | None, box: dict | None = None,
+           workers: int = 8) -> tuple[np.ndarray, str, float | None, float]:
     """CP-SAT on the whole area from a hinted path: ``(path, status name, bound, seconds)``.
 
     The model is :func:`aerocover.planners.exact.build_model`; the bound is
@@ -172,7 +173,7 @@ def plan_auto(
     small = problem.n <= params.exact_cells
     share = 0.02 if small else params.construct_share  # of the budget, for sweep restarts
     candidates = construct_paths(problem, streams[1], lns.construct,
-                                 deadline=time.perf_counter() + share * max(deadline - time.perf_counter(), 0.0))
+                                 deadline=restart_deadline(stop, share * (deadline - time.perf_counter())))
     start_path = min(candidates, key=lambda p: surrogate_cost(problem, p))
     exact_note = ""
     lower = None
@@ -204,10 +205,9 @@ def plan_auto(
                 worker.join(0.02)
             exact_objective = problem.cost.objective in ("turns", "weighted")
             what = "proved optimal" if exact_objective else "proved optimal for the flight-time surrogate"
-            offset = problem.cost.k2 if problem.cost.objective == "weighted" else 0.0
             return make_result(
                 problem, out.path, planner="auto", status="optimal" if exact_objective else "feasible",
-                bound=out.bound + offset if exact_objective else None, params=params,
+                bound=out.objective_bound(problem), params=params,
                 message=(f"cycle-cover programme with {out.cuts} subtour cuts {what} "
                          f"in {time.perf_counter() - t0:.2f} s"),
                 extra={"ran": ran, "rounds": out.rounds, "cuts": out.cuts},
@@ -217,8 +217,8 @@ def plan_auto(
             raise box["error"]
         exact_run = box["result"]
         exact_note = f"subtour cuts not closed in {limit:.3g} s; "
-        if out.bound is not None and problem.cost.objective == "turns":
-            lower = float(math.ceil(out.bound - 1e-6))
+        if problem.cost.objective == "turns":
+            lower = out.objective_bound(problem)
     goal = stop.target if lower is None else max(lower, stop.target if stop.target is not None else lower)
     if lower is not None and problem.objective(start_path) <= lower:
         return make_result(problem, start_path, planner="auto", status="optimal", bound=lower, params=params,

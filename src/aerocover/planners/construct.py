@@ -65,6 +65,9 @@ class ConstructParams:
         or the time budget is spent, and the best path is kept. (An attempt
         that succeeds needs about ``n`` steps; one that does not rarely
         recovers by backtracking, so restarts beat a larger step budget.)
+    restarts : int or None
+        Paths each sweep collects after its first before it stops (``None``:
+        no limit but ``attempts``); 0 keeps only the first path of each.
     give_up : int
         Once some path is found, a sweep that has failed this many attempts
         without one success is not tried again.
@@ -79,6 +82,7 @@ class ConstructParams:
 
     axes: tuple[int, ...] | None = None
     attempts: int = 40
+    restarts: int | None = None
     give_up: int = 3
     max_steps: int | None = None
     cp_sat_cells: int = 400
@@ -89,6 +93,8 @@ class ConstructParams:
             raise InputError(f"sweep axes must be direction codes 0 to 3, not {self.axes!r}")
         if self.attempts < 0:
             raise InputError(f"attempts must be >= 0, not {self.attempts!r}")
+        if self.restarts is not None and self.restarts < 0:
+            raise InputError(f"restarts must be >= 0, not {self.restarts!r}")
         if self.give_up < 1:
             raise InputError(f"give_up must be >= 1, not {self.give_up!r}")
         if not self.time_budget > 0:
@@ -353,6 +359,15 @@ def _sweep_dfs(nb, ring, conn8, start, end, axis, first_sign, noise, max_steps):
         k -= 1
 
 
+def restart_deadline(stop: Stop, seconds: float) -> float:
+    """When the constructor's restarts end: after ``seconds``, unless ``stop``
+    bounds iterations (the run is then to be reproducible, and only
+    :attr:`ConstructParams.attempts` ends the restarts)."""
+    if stop.max_iterations is not None:
+        return float("inf")
+    return time.perf_counter() + max(seconds, 0.0)
+
+
 def surrogate_cost(problem: Problem, path: np.ndarray) -> float:
     """The planners' linear surrogate of the objective for a path of cell indices.
 
@@ -398,7 +413,10 @@ def construct_paths(problem: Problem, rng: np.random.Generator, params: Construc
     Each axis and sweep sense is tried first with ties broken by direction
     code, then with random tie-breaks (one child stream each), round after
     round, until ``params.attempts`` rounds are spent or, once a path is
-    found, ``deadline`` has passed. Raises :class:`NoPathError`
+    found, ``deadline`` has passed. The deadline makes the set of paths
+    depend on the machine's speed; callers that promise a reproducible
+    result (a :class:`~aerocover.planners.Stop` with ``max_iterations``)
+    pass none (:func:`restart_deadline`). Raises :class:`NoPathError`
     with the reason where :func:`diagnose` finds one; on areas of up to
     ``params.cp_sat_cells`` cells where every attempt failed, CP-SAT decides.
     """
@@ -429,6 +447,8 @@ def construct_paths(problem: Problem, rng: np.random.Generator, params: Construc
                 break
             if found and wins[i] == 0 and tries[i] >= params.give_up:
                 continue  # this sweep does not get through here; the others do
+            if params.restarts is not None and wins[i] > params.restarts:
+                continue
             noise = streams[i].random(n) if round_ > 0 else np.zeros(n)
             a, b = (problem.end, problem.start) if rev else (problem.start, problem.end)
             path, _ = _sweep_dfs(nb, ring, conn8, a, b, axis, 1, noise, max_steps)
@@ -475,7 +495,7 @@ def plan_construct(
     """
     params = params or ConstructParams()
     stop = stop or Stop()
-    deadline = min(stop.deadline(), time.perf_counter() + params.time_budget)
+    deadline = min(stop.deadline(), restart_deadline(stop, params.time_budget))
     paths = construct_paths(problem, rng, params, deadline=deadline)
     if callback is not None:
         callback(0, problem.objective(paths[0]))

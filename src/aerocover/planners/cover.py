@@ -25,6 +25,7 @@ many areas of up to about 100 cells where CP-SAT needs longer.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -70,6 +71,14 @@ class CoverOutcome:
     rounds: int
     cuts: int
     seconds: float
+
+    def objective_bound(self, problem: Problem) -> float | None:
+        """The bound in the objective's units: turns rounded up, J with K2, none for ``time``."""
+        if self.bound is None or problem.cost.objective == "time":
+            return None
+        if problem.cost.objective == "turns":
+            return float(math.ceil(self.bound - 1e-6))
+        return self.bound + problem.cost.k2
 
 
 def _costs(problem: Problem, prog) -> np.ndarray:
@@ -218,10 +227,7 @@ def plan_cover(
     fallback = construct_paths(problem, rng, deadline=time.perf_counter())[0]
     out = solve_cover(problem, deadline, params.max_rounds, upper=problem.evaluate(fallback).turns)
     exact_objective = problem.cost.objective in ("turns", "weighted")
-    offset = problem.cost.k2 if problem.cost.objective == "weighted" else 0.0
-    bound = None if out.bound is None or not exact_objective else out.bound + offset
-    if bound is not None and problem.cost.objective == "turns":
-        bound = float(np.ceil(bound - 1e-6))
+    bound = out.objective_bound(problem)
     extra = {"rounds": out.rounds, "cuts": out.cuts, "seconds": out.seconds}
     if out.path is not None:
         if callback is not None:

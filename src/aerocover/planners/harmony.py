@@ -215,9 +215,10 @@ def _initial_memory(
     walk_rng, build_rng = rng.spawn(2) if params.init != "rbc" else (rng, None)
 
     def construct(k: int) -> list[np.ndarray]:
-        from .construct import construct_paths
+        from .construct import ConstructParams, construct_paths
 
-        return construct_paths(problem, build_rng, deadline=deadline)[:k]
+        # the first path of each sweep is enough to fill the memory
+        return construct_paths(problem, build_rng, ConstructParams(attempts=12, restarts=0), deadline=deadline)[:k]
 
     if params.init == "construct":
         constructed = construct(params.hms)

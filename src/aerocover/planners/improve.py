@@ -42,7 +42,7 @@ from ..errors import InputError
 from ..problem import Problem
 from . import register
 from .base import Callback, History, Result, Stop, make_result
-from .construct import ConstructParams, construct_paths, surrogate_cost
+from .construct import ConstructParams, construct_paths, restart_deadline, surrogate_cost
 
 #: Integer units per unit of surrogate objective in the window models.
 SCALE = 1000
@@ -388,7 +388,8 @@ def plan_lns(
     deadline = stop.deadline(t0) if stop.time_limit is not None else t0 + params.time_limit
     streams = rng.spawn(2)
     # the constructor may spend a tenth of the time on more sweep variants
-    paths = construct_paths(problem, streams[0], params.construct, deadline=t0 + 0.1 * (deadline - t0))
+    paths = construct_paths(problem, streams[0], params.construct,
+                            deadline=restart_deadline(stop, 0.1 * (deadline - t0)))
     target = None
     if stop.target is not None:
         target = stop.target  # the surrogate equals the objective for turns (and weighted up to K2)
