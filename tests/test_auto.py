@@ -13,20 +13,20 @@ def test_auto_is_registered_with_its_parts():
     assert {"auto", "construct", "lns"} <= set(available())
 
 
-def test_small_areas_are_proven_by_the_cycle_cover_programme_or_cp_sat(load):
+def test_small_areas_are_proven_by_cp_sat(load):
     problem = load("vineyard-area3").problem(CostModel(objective="turns"))
     result = solve(problem, "auto", rng=0, stop=Stop(time_limit=20))
     assert result.planner == "auto"
     assert result.status == "optimal" and result.turns == 11
-    assert result.extra["ran"] == ["construct", "cover", "exact"]
-    assert "cycle-cover" in result.message or "CP-SAT" in result.message
-
-
-def test_areas_above_cover_cells_go_to_cp_sat_alone(load):
-    problem = load("vineyard-area3").problem(CostModel(objective="turns"))
-    result = solve(problem, "auto", rng=0, params=AutoParams(cover_cells=10), stop=Stop(time_limit=20))
-    assert result.status == "optimal" and result.turns == 11
     assert result.extra["ran"] == ["construct", "exact"]
+    assert "CP-SAT proved optimal" in result.message
+
+
+def test_areas_above_exact_cells_skip_cp_sat(load):
+    problem = load("vineyard-area3").problem(CostModel(objective="turns"))
+    result = solve(problem, "auto", rng=0, params=AutoParams(exact_cells=10), stop=Stop(time_limit=3))
+    assert result.extra["ran"] == ["construct", "lns"]
+    assert result.turns >= 11
 
 
 def test_large_areas_are_constructed_and_improved():
@@ -60,3 +60,5 @@ def test_the_default_budget_grows_with_the_area():
 def test_bad_parameters_are_input_errors():
     with pytest.raises(InputError):
         AutoParams(exact_share=0)
+    with pytest.raises(InputError):
+        AutoParams(exact_workers=0)

@@ -63,6 +63,10 @@ ORIENTATIONS_4 = (0, 6)
 
 #: Above this many cells the linear relaxation replaces the integer programme.
 LP_CELLS = 3000
+#: Seconds the line cover's integer programme may take by default. Every
+#: shared area up to 200 cells is solved in under 0.5 s but rect-12x12, whose
+#: dual bound after 2 s (16) is no better than the cycle-cover bound.
+LINE_SECONDS = 1.0
 
 
 def lines(grid: Grid) -> tuple[np.ndarray, np.ndarray]:
@@ -215,7 +219,7 @@ def _lp_bound(c: np.ndarray, constraints: list[LinearConstraint], upper: np.ndar
     return max(math.ceil(res.fun - 1e-6) - 1, 0)
 
 
-def turn_lower_bound(grid: Grid, time_limit: float = 2.0, ends: tuple[int, int] | None = None) -> int:
+def turn_lower_bound(grid: Grid, time_limit: float = LINE_SECONDS, ends: tuple[int, int] | None = None) -> int:
     """The fewest turns any coverage path of ``grid`` can have (a valid bound).
 
     The larger of the line-cover bound (its integer programme within
@@ -232,7 +236,7 @@ def turn_lower_bound(grid: Grid, time_limit: float = 2.0, ends: tuple[int, int] 
     return max(_bound(grid, float(time_limit), ends)[0], _cycle_bound(grid, CC_SECONDS, ends))
 
 
-def line_cover_bound(grid: Grid, time_limit: float = 2.0, ends: tuple[int, int] | None = None) -> tuple[int, bool]:
+def line_cover_bound(grid: Grid, time_limit: float = LINE_SECONDS, ends: tuple[int, int] | None = None) -> tuple[int, bool]:
     """``(bound, proven)``: the bound and whether the integer programme was solved."""
     return _bound(grid, float(time_limit), _ends(ends))
 
@@ -244,11 +248,13 @@ def _ends(ends) -> tuple[int, int] | None:
 # --- the cycle-cover relaxation ---------------------------------------------
 
 #: Up to this many cells the cycle-cover programme goes to HiGHS's simplex
-#: (and, up to ``CC_IP_CELLS``, its integer version for a short time); above,
-#: to the first-order solver PDLP.
+#: (and, up to ``CC_IP_CELLS``, its integer version to CP-SAT with one worker
+#: for ``CC_IP_WORK`` units of deterministic time, about seconds, so that
+#: the bound does not depend on the machine's load); above, to the
+#: first-order solver PDLP.
 CC_SIMPLEX_CELLS = 400
 CC_IP_CELLS = 160
-CC_IP_SECONDS = 1.0
+CC_IP_WORK = 1.0
 #: PDLP's iteration cap (deterministic; a time cap guards it as well).
 CC_ITERATIONS = 40000
 #: PDLP's relative and absolute optimality tolerance.
@@ -380,6 +386,26 @@ def _pdlp_duals(prog: CycleCoverProgramme, tolerance: float, time_limit: float) 
     return np.asarray(result.dual_solution, dtype=float)
 
 
+def _integer_cycle_bound(prog: CycleCoverProgramme, time_limit: float) -> float:
+    """CP-SAT's proven lower bound on the integer cycle-cover programme (unit costs)."""
+    from ortools.sat.python import cp_model
+
+    model = cp_model.CpModel()
+    x = [model.NewBoolVar("") for _ in range(len(prog.c))]
+    a = prog.a.tocsr()
+    for i in range(a.shape[0]):
+        lo, hi = a.indptr[i], a.indptr[i + 1]
+        model.Add(sum(int(v) * x[j] for j, v in zip(a.indices[lo:hi], a.data[lo:hi])) == int(prog.b[i]))
+    model.Minimize(sum(x[j] for j in np.flatnonzero(prog.c)))
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers = 1
+    solver.parameters.max_deterministic_time = CC_IP_WORK
+    solver.parameters.max_time_in_seconds = max(min(time_limit, 5 * CC_IP_WORK), 0.01)
+    solver.parameters.linearization_level = 2
+    code = solver.Solve(model)
+    return float(solver.BestObjectiveBound()) if code in (cp_model.OPTIMAL, cp_model.FEASIBLE) else 0.0
+
+
 @functools.lru_cache(maxsize=64)
 def _cycle_bound(grid: Grid, time_limit: float, ends: tuple[int, int] | None) -> int:
     if grid.n <= 2:
@@ -391,12 +417,7 @@ def _cycle_bound(grid: Grid, time_limit: float, ends: tuple[int, int] | None) ->
             return 0
         best = lagrangian_bound(prog, np.asarray(res.eqlin.marginals, dtype=float))
         if grid.n <= CC_IP_CELLS:
-            ip = milp(prog.c, constraints=LinearConstraint(prog.a, prog.b, prog.b),
-                      integrality=np.ones(len(prog.c)), bounds=Bounds(0, 1),
-                      options={"time_limit": min(time_limit, CC_IP_SECONDS), "disp": False})
-            dual = ip.fun if ip.status == 0 else getattr(ip, "mip_dual_bound", None)
-            if dual is not None and np.isfinite(dual):
-                best = max(best, float(dual))
+            best = max(best, _integer_cycle_bound(prog, time_limit))
     else:
         best = lagrangian_bound(prog, _pdlp_duals(prog, CC_TOLERANCE, max(time_limit, 1.0)))
     return max(math.ceil(best - 1e-6), 0)
@@ -405,8 +426,8 @@ def _cycle_bound(grid: Grid, time_limit: float, ends: tuple[int, int] | None) ->
 def cycle_cover_bound(grid: Grid, time_limit: float = CC_SECONDS, ends: tuple[int, int] | None = None) -> int:
     """The cycle-cover bound on turns (:func:`cycle_cover_programme`).
 
-    Solved by HiGHS on small areas (with the integer programme for up to a
-    second on the smallest) and by PDLP (Applegate et al. 2021, "Practical
+    Solved by HiGHS on small areas (with the integer programme, by CP-SAT for
+    a fixed amount of deterministic work, on the smallest) and by PDLP (Applegate et al. 2021, "Practical
     large-scale linear programming using primal-dual hybrid gradient") on
     large ones, within ``time_limit`` seconds; the bound is always
     :func:`lagrangian_bound` of the duals found, so it stays valid however

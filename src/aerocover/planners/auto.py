@@ -1,19 +1,12 @@
 """The default planner: exact where it proves quickly, else construct and improve.
 
 ``auto`` first builds the sweep constructor's paths
-(:mod:`aerocover.planners.construct`). The smallest areas (``cover_cells``
-cells or fewer) go to the cycle-cover programme with subtour cuts
-(:mod:`aerocover.planners.cover`) for a share of the time limit, with
-CP-SAT beside it in a thread; the first proof wins. The programme proves
-most of them optimal within seconds. Small areas (``exact_cells``
-cells or fewer) not yet proven then go to the CP-SAT model of :mod:`aerocover.planners.exact`,
+(:mod:`aerocover.planners.construct`). Small areas (``exact_cells`` cells or
+fewer) then go to the CP-SAT model of :mod:`aerocover.planners.exact`,
 hinted with the best of them, for a share of the time limit; where CP-SAT
 proves the optimum, that is the answer. Otherwise the better of CP-SAT's
 incumbent and the constructed path is improved by large neighbourhood
-search (:mod:`aerocover.planners.improve`) for the rest of the time. Under
-the ``turns`` objective, where the cycle-cover programme ran without
-closing, its bound ends the later search as soon as a path meets it (that
-path is optimal).
+search (:mod:`aerocover.planners.improve`) for the rest of the time.
 ``Result.extra["ran"]`` says which parts ran and ``message`` says it
 in words; the gap to the lower bound is added by
 :func:`aerocover.planners.solve`.
@@ -25,7 +18,6 @@ at least 10 and at most 300.
 from __future__ import annotations
 
 import math
-import threading
 import time
 from dataclasses import dataclass
 
@@ -58,26 +50,20 @@ class AutoParams:
         Share of the time limit CP-SAT may use there.
     exact_time : float
         ... and at most this many seconds.
-    cover_cells : int
-        Areas up to this many cells go first to the cycle-cover programme
-        with subtour cuts (:mod:`aerocover.planners.cover`) ...
-    cover_share : float
-        ... for this share of the time limit, while CP-SAT runs beside it
-        with ``shared_workers`` workers (one leaves the programme a core of
-        the two: measured, the programme then proves holes-60 and
-        nl-nonconvex-12m in 1.6 and 2.4 s, where eight CP-SAT workers beside
-        it slow it past 3 s).
+    exact_workers : int
+        CP-SAT workers there. Three prove the small shared areas fastest on
+        two cores (measured with ``turns``: L-48 proven in 0.6 to 2.5 s over
+        six seeds, holes-60 in 0.7 to 1.1 s, where two workers did not prove
+        L-48 in 4 s and eight took about 3 s for holes-60).
     lns : LnsParams or None
         Settings of the constructor and the improver.
     """
 
     exact_cells: int = 200
     exact_share: float = 0.6
-    cover_cells: int = 120
-    cover_share: float = 0.85
-    shared_workers: int = 1
     construct_share: float = 0.25
     exact_time: float = 5.0
+    exact_workers: int = 3
     lns: LnsParams | None = None
 
     def __post_init__(self) -> None:
@@ -87,8 +73,8 @@ class AutoParams:
             raise InputError("exact_share must lie in (0, 1]")
         if not 0.0 < self.construct_share < 1.0:
             raise InputError("construct_share must lie in (0, 1)")
-        if self.cover_cells < 0 or not 0.0 < self.cover_share <= 1.0:
-            raise InputError("cover_cells must be >= 0 and cover_share must lie in (0, 1]")
+        if self.exact_workers < 1:
+            raise InputError("exact_workers must be at least 1")
         if not self.exact_time > 0:
             raise InputError("exact_time must be positive")
 
@@ -99,8 +85,7 @@ def default_time_limit(n: int) -> float:
 
 
 def _exact(problem: Problem, hint: np.ndarray, rng: np.random.Generator, limit: float,
-           target: float | None, box: dict | None = None,
-           workers: int = 8) -> tuple[np.ndarray, str, float | None, float]:
+           target: float | None, workers: int) -> tuple[np.ndarray, str, float | None, float]:
     """CP-SAT on the whole area from a hinted path: ``(path, status name, bound, seconds)``.
 
     The model is :func:`aerocover.planners.exact.build_model`; the bound is
@@ -113,11 +98,9 @@ def _exact(problem: Problem, hint: np.ndarray, rng: np.random.Generator, limit: 
     cm = build_model(problem)
     add_hint(problem, cm, hint)
     solver = cp_model.CpSolver()
-    solver.parameters.num_workers = workers  # 8: the portfolio proves what 2 workers do not
+    solver.parameters.num_workers = workers
     solver.parameters.max_time_in_seconds = float(limit)
     solver.parameters.random_seed = int(rng.integers(0, 2**31 - 1))
-    if box is not None:
-        box["solver"] = solver
     if target is not None and problem.cost.objective != "time":
         k2 = problem.cost.k2 if problem.cost.objective == "weighted" else 0.0
         stop_at = int(round((target - k2) * cm.objective_scale))
@@ -160,7 +143,7 @@ def plan_auto(
     >>> p = make_problem(Grid.from_strings(["....."] * 4), (0, 0), (3, 0))
     >>> r = plan_auto(p, rng=np.random.default_rng(0), stop=Stop(time_limit=5))
     >>> r.turns, r.status, r.extra["ran"]
-    (6, 'optimal', ['construct', 'cover', 'exact'])
+    (6, 'optimal', ['construct', 'exact'])
     """
     params = params or AutoParams()
     lns = params.lns or LnsParams()
@@ -176,66 +159,16 @@ def plan_auto(
                                  deadline=restart_deadline(stop, share * (deadline - time.perf_counter())))
     start_path = min(candidates, key=lambda p: surrogate_cost(problem, p))
     exact_note = ""
-    lower = None
     exact_limit = min(params.exact_share * budget, params.exact_time, max(deadline - time.perf_counter(), 0.01))
-    exact_run = None
-    if small and problem.n <= params.cover_cells:
-        # CP-SAT (in a thread: it releases the interpreter) and the cycle-cover
-        # programme with subtour cuts run side by side; the first proof wins
-        from .cover import solve_cover
-
-        ran += ["cover", "exact"]
-        box: dict = {}
-
-        def _run_exact() -> None:
-            try:
-                box["result"] = _exact(problem, start_path, streams[0], exact_limit, stop.target, box,
-                                       workers=params.shared_workers)
-            except NoPathError as e:
-                box["error"] = e
-
-        worker = threading.Thread(target=_run_exact, daemon=True)
-        worker.start()
-        limit = min(params.cover_share * budget, max(deadline - time.perf_counter(), 0.01))
-        out = solve_cover(problem, time.perf_counter() + limit, upper=problem.evaluate(start_path).turns)
-        if out.path is not None:
-            while worker.is_alive():
-                if "solver" in box:
-                    box["solver"].StopSearch()
-                worker.join(0.02)
-            exact_objective = problem.cost.objective in ("turns", "weighted")
-            what = "proved optimal" if exact_objective else "proved optimal for the flight-time surrogate"
-            return make_result(
-                problem, out.path, planner="auto", status="optimal" if exact_objective else "feasible",
-                bound=out.objective_bound(problem), params=params,
-                message=(f"cycle-cover programme with {out.cuts} subtour cuts {what} "
-                         f"in {time.perf_counter() - t0:.2f} s"),
-                extra={"ran": ran, "rounds": out.rounds, "cuts": out.cuts},
-            )
-        worker.join()
-        if "error" in box:
-            raise box["error"]
-        exact_run = box["result"]
-        exact_note = f"subtour cuts not closed in {limit:.3g} s; "
-        if problem.cost.objective == "turns":
-            lower = out.objective_bound(problem)
-    goal = stop.target if lower is None else max(lower, stop.target if stop.target is not None else lower)
-    if lower is not None and problem.objective(start_path) <= lower:
-        return make_result(problem, start_path, planner="auto", status="optimal", bound=lower, params=params,
-                           message=f"sweep construction met the lower bound in {time.perf_counter() - t0:.2f} s",
-                           extra={"ran": ran})
+    goal = stop.target
     if small:
-        if exact_run is None:
-            ran.append("exact")
-            exact_run = _exact(problem, start_path, streams[0], exact_limit, goal)
-        path, code, bound, wall = exact_run
+        ran.append("exact")
+        path, code, bound, wall = _exact(problem, start_path, streams[0], exact_limit, goal,
+                                         workers=params.exact_workers)
         exact_objective = problem.cost.objective in ("turns", "weighted")
-        at_bound = lower is not None and problem.objective(path) <= lower
-        if code == "OPTIMAL" or at_bound or (stop.target is not None and stop.reached(problem.objective(path))):
+        if code == "OPTIMAL" or (stop.target is not None and stop.reached(problem.objective(path))):
             if code == "OPTIMAL":
                 what = "proved optimal" if exact_objective else "proved optimal for the flight-time surrogate"
-            elif at_bound:
-                what, code, bound = "met the lower bound", "OPTIMAL", lower
             else:
                 what = "reached the target"
             return make_result(
@@ -255,8 +188,7 @@ def plan_auto(
                           target=target, max_windows=stop.max_iterations, callback=callback)
     t, v = stats.pop("trace")
     exact_objective = problem.cost.objective in ("turns", "weighted")
-    status = "optimal" if (stats["whole"] and exact_objective) or (
-        lower is not None and problem.objective(path) <= lower) else "feasible"
+    status = "optimal" if stats["whole"] and exact_objective else "feasible"
     return make_result(
         problem, path, planner="auto", status=status, params=params,
         history=History(best=v, mean=v),

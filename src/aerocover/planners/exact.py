@@ -6,13 +6,22 @@ The model (:func:`build_model`):
   ``AddCircuit`` constraint over the cells plus a dummy node, with the arcs
   ``landing -> dummy -> take-off`` fixed, so that every circuit is a
   Hamiltonian path from take-off to landing;
-- at every inner cell, one boolean per (incoming direction, outgoing
-  direction) pair; their sums over outgoing directions equal the incoming
-  arc and over incoming directions the outgoing arc, so exactly one is true
-  and it names the turn made at that cell;
-- minimise the sum of turn weights over the transition booleans plus move
+- at every cell, one boolean per *passage*: the pair of neighbours the path
+  joins there (one neighbour at the take-off and landing cells), exactly
+  one per cell, as in the cycle-cover programme of
+  :func:`aerocover.bounds.cycle_cover_programme`; a passage uses the edge
+  to a neighbour exactly when one of the two arcs along that edge is used;
+- minimise the turn weight of each passage's heading change plus the move
   weights over the arcs (:meth:`~aerocover.cost.CostModel.turn_weights`,
   :meth:`~aerocover.cost.CostModel.move_weights`), scaled to integers.
+
+The passages are undirected, so the model has half the turn literals of
+one per (incoming, outgoing) direction pair, and its linear relaxation is
+the cycle-cover relaxation, which is tight on most of the shared areas.
+Measured against that directed form, with two workers and a 7 s limit
+(``turns``): L-48 found optimal (15) in 0.7 s where the directed form took
+17 s, ring-84 and holes-60 proven in 0.8 and 2.8 s where the directed form
+proved neither, blocks-150 45 turns against 46.
 
 For ``turns`` and ``weighted`` the weights are exact, so an ``OPTIMAL``
 answer is the proven optimum. For ``time`` they are the long-leg surrogate
@@ -20,9 +29,10 @@ of the flight-time model; the path is then proven best for the surrogate,
 and reported as ``feasible`` with the true flight time from
 :func:`~aerocover.cost.evaluate`.
 
-CP-SAT's portfolio needs several workers to prove these models: with
-``num_workers=8`` on two cores the vineyard areas are proven in well under a
-second, where two workers may not prove them in 40 s.
+CP-SAT's portfolio needs several workers to prove these models; on two
+cores three prove the shared areas fastest (measured with ``turns`` and a
+5 s limit: every shared area with a proven optimum proven in under 4 s,
+where two workers leave L-48 unproven and eight are slower on most).
 """
 
 from __future__ import annotations
@@ -50,16 +60,17 @@ class ExactParams:
     Parameters
     ----------
     num_workers : int
-        CP-SAT search workers (8 proves far more than 2, even on 2 cores).
+        CP-SAT search workers (the module docstring says why three).
     time_limit : float
         Seconds, used when the :class:`~aerocover.planners.Stop` has none.
     hint : bool
-        Start the search from a back-and-forth path where one exists.
+        Start the search from the sweep constructor's best first-round path
+        (:mod:`aerocover.planners.construct`) where it finds one.
     log : bool
         Print CP-SAT's search log on stderr.
     """
 
-    num_workers: int = 8
+    num_workers: int = 3
     time_limit: float = 60.0
     hint: bool = True
     log: bool = False
@@ -78,21 +89,93 @@ class CoverageModel:
     model: cp_model.CpModel
     arcs: dict[tuple[int, int], cp_model.IntVar]  # (cell, direction) -> literal
     objective_scale: int
+    passages: list[tuple[int, int, int, cp_model.IntVar]]  # (cell, direction, direction or -1, literal)
 
 
-def build_model(
-    problem: Problem,
-    *,
-    enter_dir: int | None = None,
-    exit_dir: int | None = None,
-) -> CoverageModel:
-    """The circuit model of :mod:`this module <aerocover.planners.exact>`.
+FREE = -2  #: a cell whose move in (or out) the model chooses
+NO_HEADING = -1  #: a path end: no move in (or out) at all
 
-    ``enter_dir`` and ``exit_dir`` (direction codes) are headings of a move
-    into the take-off cell and out of the landing cell made outside the
-    problem, so that a sub-path can be re-optimised inside a longer path with
-    the turns at its two ends costed.
+
+def heading_change(a, b):
+    """Heading change, in 45 degree steps (0 to 4), between direction codes ``a`` and ``b``."""
+    k = abs(int(a) - int(b)) % 8
+    return min(k, 8 - k)
+
+
+def add_passages(
+    model: cp_model.CpModel,
+    neighbours: np.ndarray,
+    arcs: dict[tuple[int, int], cp_model.IntVar],
+    fixed_in: np.ndarray,
+    fixed_out: np.ndarray,
+    turn_w: np.ndarray,
+) -> tuple[list, list[tuple[int, int, int, cp_model.IntVar]]]:
+    """The passage literals of a circuit model and their turn costs.
+
+    ``neighbours`` is the model's ``(m, 8)`` table of neighbour indices (-1:
+    none), ``arcs`` its move literals keyed ``(cell, direction)``. A cell
+    whose move in is fixed outside the model (``fixed_in`` a heading, or
+    :data:`NO_HEADING` at the take-off) gets one passage per direction it
+    may leave by, costing the turn from that heading; likewise for a fixed
+    move out; a free cell gets one per pair of directions it may be joined
+    by. Cells fixed on both sides get none. Each other cell takes exactly one
+    passage, and a passage uses the edge towards a neighbour exactly when one
+    of the two arcs along that edge is on.
+
+    Returns the weighted objective terms and the passages.
     """
+    m = len(neighbours)
+    terms: list = []
+    passages: list[tuple[int, int, int, cp_model.IntVar]] = []
+    edge = {}
+    for a in range(m):
+        for d in range(8):
+            b = int(neighbours[a, d])
+            if b < 0:
+                continue
+            on = [x for x in (arcs.get((a, d)), arcs.get((b, (d + 4) % 8))) if x is not None]
+            if on:
+                edge[(a, d)] = on
+    for a in range(m):
+        if fixed_in[a] != FREE and fixed_out[a] != FREE:
+            continue
+        ports = [d for d in range(8) if (a, d) in edge]
+        options: list[tuple[int, int, int]] = []  # (direction, direction or -1, weight)
+        if fixed_in[a] == FREE and fixed_out[a] == FREE:
+            for i, d1 in enumerate(ports):
+                for d2 in ports[i + 1:]:
+                    options.append((d1, d2, int(turn_w[4 - heading_change(d1, d2)])))
+        elif fixed_out[a] == FREE:  # the move in is fixed: leave by d
+            for d in ports:
+                options.append((d, -1, 0 if fixed_in[a] == NO_HEADING else int(turn_w[heading_change(fixed_in[a], d)])))
+        else:  # the move out is fixed: arrive from the neighbour at d, heading the other way
+            for d in ports:
+                options.append((d, -1, 0 if fixed_out[a] == NO_HEADING else int(turn_w[heading_change((d + 4) % 8, fixed_out[a])])))
+        uses: dict[int, list] = {d: [] for d in ports}
+        mine = []
+        for d1, d2, w in options:
+            x = model.NewBoolVar("")
+            mine.append(x)
+            passages.append((a, d1, d2, x))
+            uses[d1].append(x)
+            if d2 >= 0:
+                uses[d2].append(x)
+            if w:
+                terms.append(w * x)
+        model.AddExactlyOne(mine)
+        for d in ports:
+            model.Add(sum(uses[d]) == sum(edge[(a, d)]))
+    return terms, passages
+
+
+def hint_passages(model: cp_model.CpModel, passages, used: set[tuple[int, int]]) -> None:
+    """Hint every passage from the set of ``(cell, direction)`` edge ends a known path uses."""
+    for a, d1, d2, x in passages:
+        model.AddHint(x, (a, d1) in used and (d2 < 0 or (a, d2) in used))
+
+
+def build_model(problem: Problem) -> CoverageModel:
+    """The circuit model of :mod:`this module <aerocover.planners.exact>`."""
     grid = problem.grid
     n = grid.n
     nb = grid.neighbours
@@ -103,8 +186,7 @@ def build_model(
     m = cp_model.CpModel()
     arcs: dict[tuple[int, int], cp_model.IntVar] = {}
     circuit = []
-    into: list[list[tuple[int, cp_model.IntVar]]] = [[] for _ in range(n)]
-    out: list[list[tuple[int, cp_model.IntVar]]] = [[] for _ in range(n)]
+    terms: list = []
     for u in range(n):
         if u == end:
             continue
@@ -115,52 +197,19 @@ def build_model(
             x = m.NewBoolVar(f"x{u}_{d}")
             arcs[(u, d)] = x
             circuit.append((u, v, x))
-            out[u].append((d, x))
-            into[v].append((d, x))
-    dummy = n
+            if move_w[d]:
+                terms.append(int(move_w[d]) * x)
     closing = m.NewConstant(1)
-    circuit.append((end, dummy, closing))
-    circuit.append((dummy, start, closing))
+    circuit.append((end, n, closing))
+    circuit.append((n, start, closing))
     m.AddCircuit(circuit)
-
-    terms: list = []
-    for (u, d), x in arcs.items():
-        if move_w[d]:
-            terms.append(int(move_w[d]) * x)
-
-    def step(a: int, b: int) -> int:
-        k = abs(a - b) % 8
-        return min(k, 8 - k)
-
-    for c in range(n):
-        if c == start or c == end:
-            continue
-        pairs: dict[tuple[int, int], cp_model.IntVar] = {}
-        for di, _ in into[c]:
-            for do, _ in out[c]:
-                if step(di, do) == 4:
-                    continue
-                t = m.NewBoolVar(f"t{c}_{di}_{do}")
-                pairs[(di, do)] = t
-                w = int(turn_w[step(di, do)])
-                if w:
-                    terms.append(w * t)
-        for di, x in into[c]:
-            m.Add(sum(t for (a, _), t in pairs.items() if a == di) == x)
-        for do, x in out[c]:
-            m.Add(sum(t for (_, b), t in pairs.items() if b == do) == x)
-    if enter_dir is not None and start != end:
-        for do, x in out[start]:
-            w = int(turn_w[step(enter_dir, do)])
-            if w:
-                terms.append(w * x)
-    if exit_dir is not None and start != end:
-        for di, x in into[end]:
-            w = int(turn_w[step(di, exit_dir)])
-            if w:
-                terms.append(w * x)
-    m.Minimize(sum(terms))
-    return CoverageModel(model=m, arcs=arcs, objective_scale=SCALE)
+    fixed_in = np.full(n, FREE)
+    fixed_out = np.full(n, FREE)
+    fixed_in[start] = NO_HEADING
+    fixed_out[end] = NO_HEADING
+    turns, passages = add_passages(m, nb, arcs, fixed_in, fixed_out, turn_w)
+    m.Minimize(sum(terms + turns))
+    return CoverageModel(model=m, arcs=arcs, objective_scale=SCALE, passages=passages)
 
 
 def read_path(problem: Problem, cm: CoverageModel, solver: cp_model.CpSolver) -> np.ndarray:
@@ -186,6 +235,8 @@ def add_hint(problem: Problem, cm: CoverageModel, path: np.ndarray) -> None:
         on.add((int(u), d))
     for key, x in cm.arcs.items():
         cm.model.AddHint(x, key in on)
+    nb = problem.grid.neighbours
+    hint_passages(cm.model, cm.passages, on | {(int(nb[c, d]), (d + 4) % 8) for c, d in on})
 
 
 class _Progress(cp_model.CpSolverSolutionCallback):
@@ -238,12 +289,14 @@ def plan_exact(
         return make_result(problem, [problem.start], planner="exact", status="optimal", bound=0.0, params=params)
     cm = build_model(problem)
     if params.hint:
-        from .boustrophedon import sweep_paths
+        from .construct import ConstructParams, construct_paths
 
-        hints = sweep_paths(problem)
-        if hints:
-            best = min(hints, key=problem.objective)
-            add_hint(problem, cm, best)
+        try:  # the sweep constructor's first round only, without its own CP-SAT fallback
+            hints = construct_paths(problem, rng.spawn(1)[0], ConstructParams(attempts=0, cp_sat_cells=0))
+            add_hint(problem, cm, hints[0])
+        except NoPathError as e:
+            if e.proven:
+                raise
     solver = cp_model.CpSolver()
     solver.parameters.num_workers = params.num_workers
     solver.parameters.max_time_in_seconds = float(stop.time_limit or params.time_limit)

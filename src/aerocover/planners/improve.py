@@ -43,6 +43,7 @@ from ..problem import Problem
 from . import register
 from .base import Callback, History, Result, Stop, make_result
 from .construct import ConstructParams, construct_paths, restart_deadline, surrogate_cost
+from .exact import FREE, NO_HEADING, add_passages, heading_change, hint_passages
 
 #: Integer units per unit of surrogate objective in the window models.
 SCALE = 1000
@@ -109,18 +110,14 @@ def _directions(nb: np.ndarray, path: np.ndarray) -> np.ndarray:
     return np.argmax(nb[path[:-1]] == path[1:, None], axis=1).astype(np.int64)
 
 
-def _step(a: int, b: int) -> int:
-    k = abs(a - b) % 8
-    return min(k, 8 - k)
-
-
 @dataclass
 class _Window:
     """One window's model and what is needed to splice its answer back."""
 
     model: cp_model.CpModel
     cells: np.ndarray  # global indices of the window cells
-    arcs: dict[tuple[int, int], cp_model.IntVar]  # (local u, local v) -> literal
+    arcs: dict[tuple[int, int], cp_model.IntVar]  # (local cell, direction) -> literal
+    neighbours: np.ndarray  # (m, 8) local neighbour indices, -1 outside the window
     segments: list[tuple[int, int]]  # (first, last) path positions of each crossing
     entries: np.ndarray  # local index of e_j
     exits: np.ndarray  # local index of x_j
@@ -148,35 +145,28 @@ def window_model(problem: Problem, path: np.ndarray, moves: np.ndarray, inside: 
     k = len(firsts)
     entries = local[path[firsts]]
     exits = local[path[lasts]]
-    fixed_in = np.full(m, -2, dtype=np.int64)  # -2 free, -1 take-off (no heading), else direction
-    fixed_out = np.full(m, -2, dtype=np.int64)
+    fixed_in = np.full(m, FREE, dtype=np.int64)  # else the heading of the move in, or none at the take-off
+    fixed_out = np.full(m, FREE, dtype=np.int64)
     for j in range(k):
-        fixed_in[entries[j]] = moves[firsts[j] - 1] if firsts[j] > 0 else -1
-        fixed_out[exits[j]] = moves[lasts[j]] if lasts[j] < n - 1 else -1
+        fixed_in[entries[j]] = moves[firsts[j] - 1] if firsts[j] > 0 else NO_HEADING
+        fixed_out[exits[j]] = moves[lasts[j]] if lasts[j] < n - 1 else NO_HEADING
 
     model = cp_model.CpModel()
     one = model.NewConstant(1)
-    arcs: dict[tuple[int, int], cp_model.IntVar] = {}
-    into: list[list[tuple[int, cp_model.IntVar]]] = [[] for _ in range(m)]
-    out: list[list[tuple[int, cp_model.IntVar]]] = [[] for _ in range(m)]
+    neighbours = np.where(nb[cells] >= 0, local[np.maximum(nb[cells], 0)], -1)
+    arcs: dict[tuple[int, int], cp_model.IntVar] = {}  # (local cell, direction) -> literal
     circuit = []
     terms = []
     for a in range(m):
-        if fixed_out[a] != -2:
+        if fixed_out[a] != FREE:
             continue
-        u = cells[a]
         for d in range(8):
-            v = nb[u, d]
-            if v < 0:
-                continue
-            b = local[v]
-            if b < 0 or fixed_in[b] != -2:
+            b = int(neighbours[a, d])
+            if b < 0 or fixed_in[b] != FREE:
                 continue
             x = model.NewBoolVar("")
-            arcs[(a, int(b))] = x
-            circuit.append((a, int(b), x))
-            out[a].append((d, x))
-            into[b].append((d, x))
+            arcs[(a, d)] = x
+            circuit.append((a, b, x))
             if move_w[d]:
                 terms.append(int(move_w[d]) * x)
     for j in range(k):
@@ -184,52 +174,37 @@ def window_model(problem: Problem, path: np.ndarray, moves: np.ndarray, inside: 
         circuit.append((int(exits[j]), dummy, one))
         circuit.append((dummy, int(entries[(j + 1) % k]), one))
     model.AddCircuit(circuit)
-    for a in range(m):
-        ins = into[a] if fixed_in[a] == -2 else ([(int(fixed_in[a]), one)] if fixed_in[a] >= 0 else [])
-        outs = out[a] if fixed_out[a] == -2 else ([(int(fixed_out[a]), one)] if fixed_out[a] >= 0 else [])
-        if not ins or not outs or (fixed_in[a] != -2 and fixed_out[a] != -2):
-            continue
-        pairs = []
-        for di, _ in ins:
-            for do, _ in outs:
-                s = _step(di, do)
-                if s == 4:
-                    continue
-                t = model.NewBoolVar("")
-                pairs.append((di, do, t))
-                if turn_w[s]:
-                    terms.append(int(turn_w[s]) * t)
-        for di, x in ins:
-            model.Add(sum(t for a_, _, t in pairs if a_ == di) == x)
-        for do, x in outs:
-            model.Add(sum(t for _, b_, t in pairs if b_ == do) == x)
+    turns, passages = add_passages(model, neighbours, arcs, fixed_in, fixed_out, turn_w)
+    terms += turns
     # the current crossings cost this much in the model's units: ask for no worse
     current = 0
     for i in range(n - 1):
         if flag[i] and flag[i + 1]:
             current += int(move_w[moves[i]])
     for i in np.flatnonzero(flag).tolist():
-        if 0 < i < n - 1 and not (fixed_in[local[path[i]]] != -2 and fixed_out[local[path[i]]] != -2):
-            current += int(turn_w[_step(int(moves[i - 1]), int(moves[i]))])
+        if 0 < i < n - 1 and not (fixed_in[local[path[i]]] != FREE and fixed_out[local[path[i]]] != FREE):
+            current += int(turn_w[heading_change(int(moves[i - 1]), int(moves[i]))])
     objective = sum(terms)
     model.Add(objective <= current)
     model.Minimize(objective)
     # hint the current path
-    succ = {}
+    used = set()
     for i in np.flatnonzero(flag[:-1] & flag[1:]).tolist():
-        succ[(int(local[path[i]]), int(local[path[i + 1]]))] = True
+        a, d = int(local[path[i]]), int(moves[i])
+        used |= {(a, d), (int(local[path[i + 1]]), (d + 4) % 8)}
     for key, x in arcs.items():
-        model.AddHint(x, key in succ)
-    return _Window(model, cells, arcs, list(zip(firsts.tolist(), lasts.tolist())), entries, exits)
+        model.AddHint(x, key in used)
+    hint_passages(model, passages, used)
+    return _Window(model, cells, arcs, neighbours, list(zip(firsts.tolist(), lasts.tolist())), entries, exits)
 
 
 def splice(path: np.ndarray, win: _Window, solver: cp_model.CpSolver) -> np.ndarray:
     """The whole path with the window's crossings replaced by the solver's answer."""
     m = len(win.cells)
     succ = np.full(m, -1, dtype=np.int64)
-    for (a, b), x in win.arcs.items():
+    for (a, d), x in win.arcs.items():
         if solver.BooleanValue(x):
-            succ[a] = b
+            succ[a] = win.neighbours[a, d]
     segment_of_exit = {int(x): j for j, x in enumerate(win.exits)}
     segs = win.segments
     k = len(segs)

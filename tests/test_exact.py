@@ -1,0 +1,89 @@
+"""The CP-SAT passage model against exhaustive enumeration on tiny areas."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from aerocover import CostModel, Grid, NoPathError, Stop, make_problem, solve
+from aerocover.planners.construct import surrogate_cost
+from aerocover.planners.improve import improve
+from aerocover.problem import Problem
+
+from areas import largest_part
+
+
+def _all_paths(problem: Problem):
+    """Every coverage path from take-off to landing, by depth-first search."""
+    nb = problem.grid.neighbours
+    n = problem.n
+    seen = np.zeros(n, dtype=bool)
+    path = [problem.start]
+    seen[problem.start] = True
+
+    def extend():
+        here = path[-1]
+        if len(path) == n:
+            if here == problem.end:
+                yield np.asarray(path, dtype=np.int64)
+            return
+        for v in nb[here]:
+            if v >= 0 and not seen[v] and (v != problem.end or len(path) == n - 1):
+                seen[v] = True
+                path.append(int(v))
+                yield from extend()
+                path.pop()
+                seen[v] = False
+
+    yield from extend()
+
+
+def _tiny_problems(count: int, objective: str):
+    rng = np.random.default_rng(11)
+    made = 0
+    while made < count:
+        mask = rng.random((3, 4)) < 0.8
+        if mask.sum() < 5:
+            continue
+        grid = largest_part(Grid.from_mask(mask, 8 if rng.random() < 0.8 else 4))
+        if grid.n < 5:
+            continue
+        a, b = rng.choice(grid.n, size=2, replace=False)
+        rc = grid.cell_rc
+        problem = make_problem(grid, tuple(rc[a].tolist()), tuple(rc[b].tolist()),
+                               CostModel(objective=objective, cell_size=(10.0, 10.0)))
+        paths = list(_all_paths(problem))
+        if paths:
+            made += 1
+            yield problem, paths
+
+
+@pytest.mark.parametrize("objective", ["turns", "weighted", "time"])
+def test_cp_sat_finds_the_enumerated_optimum(objective):
+    for problem, paths in _tiny_problems(8, objective):
+        result = solve(problem, "exact", rng=0, stop=Stop(time_limit=20))
+        if objective == "time":  # optimal for the surrogate, which is what the model weighs
+            best = min(surrogate_cost(problem, p) for p in paths)
+            assert surrogate_cost(problem, result.path) == pytest.approx(best, abs=1e-3)
+        else:
+            best = min(problem.objective(p) for p in paths)
+            assert result.status == "optimal"
+            assert problem.objective(result.path) == pytest.approx(best, abs=1e-6)
+            assert result.bound == pytest.approx(best, abs=1e-3)
+
+
+@pytest.mark.parametrize("objective", ["turns", "weighted"])
+def test_a_window_over_the_whole_area_reaches_the_enumerated_optimum(objective):
+    for problem, paths in _tiny_problems(6, objective):
+        worst = max(paths, key=problem.objective)
+        best = min(problem.objective(p) for p in paths)
+        path, stats = improve(problem, worst, rng=np.random.default_rng(0), deadline=float("inf"))
+        assert stats["whole"]
+        assert problem.objective(path) == pytest.approx(best, abs=1e-6)
+
+
+def test_no_path_is_proven_where_enumeration_finds_none():
+    problem = make_problem(Grid.from_strings(["...", "...", "..."], 4), (0, 0), (0, 1))
+    assert not list(_all_paths(problem))  # a 3 x 3 grid coloured like a chessboard: both ends must be the majority colour
+    with pytest.raises(NoPathError):
+        solve(problem, "exact", rng=0, stop=Stop(time_limit=10))
