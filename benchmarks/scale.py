@@ -170,7 +170,7 @@ def main() -> None:
         "instance, before the runs, and its seconds are given beside it; it is the larger of the line-cover "
         "bound (`line`; `*`: its integer programme was not solved, so its dual bound or, above 3,000 cells, "
         "its linear relaxation is used) and the cycle-cover bound (`cycle`: HiGHS up to 400 cells, with the "
-        "integer programme for up to 1 s up to 160 cells; PDLP above). The gap is "
+        "integer programme by CP-SAT for one unit of deterministic time up to 160 cells; PDLP above). The gap is "
         "(turns - bound) / turns. `how`: which parts of `auto` ran.",
         "",
         *rows,
