@@ -84,6 +84,7 @@ def test_a_window_over_the_whole_area_reaches_the_enumerated_optimum(objective):
 
 def test_no_path_is_proven_where_enumeration_finds_none():
     problem = make_problem(Grid.from_strings(["...", "...", "..."], 4), (0, 0), (0, 1))
-    assert not list(_all_paths(problem))  # a 3 x 3 grid coloured like a chessboard: both ends must be the majority colour
+    # coloured like a chessboard, a 3 x 3 grid needs both ends on the majority colour
+    assert not list(_all_paths(problem))
     with pytest.raises(NoPathError):
         solve(problem, "exact", rng=0, stop=Stop(time_limit=10))

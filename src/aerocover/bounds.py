@@ -236,7 +236,8 @@ def turn_lower_bound(grid: Grid, time_limit: float = LINE_SECONDS, ends: tuple[i
     return max(_bound(grid, float(time_limit), ends)[0], _cycle_bound(grid, CC_SECONDS, ends))
 
 
-def line_cover_bound(grid: Grid, time_limit: float = LINE_SECONDS, ends: tuple[int, int] | None = None) -> tuple[int, bool]:
+def line_cover_bound(grid: Grid, time_limit: float = LINE_SECONDS,
+                     ends: tuple[int, int] | None = None) -> tuple[int, bool]:
     """``(bound, proven)``: the bound and whether the integer programme was solved."""
     return _bound(grid, float(time_limit), _ends(ends))
 

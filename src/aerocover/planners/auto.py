@@ -160,10 +160,9 @@ def plan_auto(
     start_path = min(candidates, key=lambda p: surrogate_cost(problem, p))
     exact_note = ""
     exact_limit = min(params.exact_share * budget, params.exact_time, max(deadline - time.perf_counter(), 0.01))
-    goal = stop.target
     if small:
         ran.append("exact")
-        path, code, bound, wall = _exact(problem, start_path, streams[0], exact_limit, goal,
+        path, code, bound, wall = _exact(problem, start_path, streams[0], exact_limit, stop.target,
                                          workers=params.exact_workers)
         exact_objective = problem.cost.objective in ("turns", "weighted")
         if code == "OPTIMAL" or (stop.target is not None and stop.reached(problem.objective(path))):
@@ -172,17 +171,18 @@ def plan_auto(
             else:
                 what = "reached the target"
             return make_result(
-                problem, path, planner="auto", status="optimal" if code == "OPTIMAL" and exact_objective else "feasible",
+                problem, path, planner="auto",
+                status="optimal" if code == "OPTIMAL" and exact_objective else "feasible",
                 bound=bound if exact_objective else None, params=params,
                 message=f"exact CP-SAT {what} in {time.perf_counter() - t0:.2f} s",
                 extra={"ran": ran, "cp_sat_status": code, "wall_time": wall},
             )
         if surrogate_cost(problem, path) <= surrogate_cost(problem, start_path):
             start_path = path
-        exact_note += f"CP-SAT not proven in {exact_limit:.3g} s; "
+        exact_note = f"CP-SAT not proven in {exact_limit:.3g} s; "
     target = None
-    if goal is not None and problem.cost.objective != "time":
-        target = goal - (problem.cost.k2 if problem.cost.objective == "weighted" else 0.0)
+    if stop.target is not None and problem.cost.objective != "time":
+        target = stop.target - (problem.cost.k2 if problem.cost.objective == "weighted" else 0.0)
     ran.append("lns")
     path, stats = improve(problem, start_path, rng=streams[2], deadline=deadline, params=lns,
                           target=target, max_windows=stop.max_iterations, callback=callback)

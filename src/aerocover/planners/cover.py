@@ -19,8 +19,10 @@ For ``turns`` and ``weighted`` the costs are exact (J up to the constant
 K2), so the answer is the proven optimum; for ``time`` it is proven best for
 the long-leg surrogate, as in :mod:`aerocover.planners.exact`. The integer
 programme is strong where turn costs dominate (its relaxation alone already
-gives the optimum on most of the shared areas), and proves within seconds
-many areas of up to about 100 cells where CP-SAT needs longer.
+gives the optimum on most of the shared areas). CP-SAT on the same passage
+variables with a circuit (:mod:`aerocover.planners.exact`) proves the small
+shared areas faster; this planner proves optima CP-SAT does not reach in
+minutes, such as star-100's 30 turns (6 programmes, 9 cuts, 116 s).
 """
 
 from __future__ import annotations

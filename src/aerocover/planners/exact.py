@@ -147,10 +147,12 @@ def add_passages(
                     options.append((d1, d2, int(turn_w[4 - heading_change(d1, d2)])))
         elif fixed_out[a] == FREE:  # the move in is fixed: leave by d
             for d in ports:
-                options.append((d, -1, 0 if fixed_in[a] == NO_HEADING else int(turn_w[heading_change(fixed_in[a], d)])))
+                turn = 0 if fixed_in[a] == NO_HEADING else turn_w[heading_change(fixed_in[a], d)]
+                options.append((d, -1, int(turn)))
         else:  # the move out is fixed: arrive from the neighbour at d, heading the other way
             for d in ports:
-                options.append((d, -1, 0 if fixed_out[a] == NO_HEADING else int(turn_w[heading_change((d + 4) % 8, fixed_out[a])])))
+                turn = 0 if fixed_out[a] == NO_HEADING else turn_w[heading_change((d + 4) % 8, fixed_out[a])]
+                options.append((d, -1, int(turn)))
         uses: dict[int, list] = {d: [] for d in ports}
         mine = []
         for d1, d2, w in options:

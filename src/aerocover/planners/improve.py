@@ -16,12 +16,15 @@ nothing outside changes cost.
 
 The window's objective is the surrogate of :class:`~aerocover.cost.CostModel`
 (:meth:`~aerocover.cost.CostModel.move_weights`,
-:meth:`~aerocover.cost.CostModel.turn_weights`) with per-cell transition
-booleans as in :mod:`aerocover.planners.exact`; a re-solved window replaces
+:meth:`~aerocover.cost.CostModel.turn_weights`) with one boolean per
+passage of a window cell (:func:`aerocover.planners.exact.add_passages`;
+a cell where the path enters or leaves the window passes it with its fixed
+heading on one side); a re-solved window replaces
 the old one when it is no worse (sideways moves let the search drift off
 plateaus; the model itself forbids worse). Windows are rectangles of random
 aspect ratio, centred on turning cells two times in three; their size grows
-while CP-SAT proves windows optimal quickly and shrinks when it does not. Every reported cost comes from :func:`~aerocover.cost.evaluate`.
+while CP-SAT proves windows optimal quickly and shrinks when it does not.
+Every reported cost comes from :func:`~aerocover.cost.evaluate`.
 
 Shaw (1998), "Using constraint programming and local search methods to solve
 vehicle routing problems", CP 1998, doi:10.1007/3-540-49481-2_30 (LNS);
@@ -43,10 +46,8 @@ from ..problem import Problem
 from . import register
 from .base import Callback, History, Result, Stop, make_result
 from .construct import ConstructParams, construct_paths, restart_deadline, surrogate_cost
-from .exact import FREE, NO_HEADING, add_passages, heading_change, hint_passages
+from .exact import FREE, NO_HEADING, SCALE, add_passages, heading_change, hint_passages
 
-#: Integer units per unit of surrogate objective in the window models.
-SCALE = 1000
 
 
 @dataclass(frozen=True)
