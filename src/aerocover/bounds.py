@@ -427,12 +427,12 @@ def _cycle_bound(grid: Grid, time_limit: float, ends: tuple[int, int] | None) ->
 def cycle_cover_bound(grid: Grid, time_limit: float = CC_SECONDS, ends: tuple[int, int] | None = None) -> int:
     """The cycle-cover bound on turns (:func:`cycle_cover_programme`).
 
-    Solved by HiGHS on small areas (with the integer programme, by CP-SAT for
-    a fixed amount of deterministic work, on the smallest) and by PDLP (Applegate et al. 2021, "Practical
-    large-scale linear programming using primal-dual hybrid gradient") on
-    large ones, within ``time_limit`` seconds; the bound is always
-    :func:`lagrangian_bound` of the duals found, so it stays valid however
-    early the solver stops.
+    Solved by HiGHS on small areas (with the integer programme, by CP-SAT
+    for a fixed amount of deterministic work, on the smallest) and by PDLP
+    (Applegate et al. 2021, "Practical large-scale linear programming using
+    primal-dual hybrid gradient") on large ones, within ``time_limit``
+    seconds; the bound is always :func:`lagrangian_bound` of the duals found,
+    so it stays valid however early the solver stops.
 
     Examples
     --------

@@ -44,7 +44,7 @@ import numpy as np
 from ortools.sat.python import cp_model
 
 from ..errors import InputError, NoPathError
-from ..grid import DIRECTIONS
+from ..grid import move_codes
 from ..problem import Problem
 from . import register
 from .base import Callback, Result, Stop, make_result
@@ -170,10 +170,55 @@ def add_passages(
     return terms, passages
 
 
-def hint_passages(model: cp_model.CpModel, passages, used: set[tuple[int, int]]) -> None:
-    """Hint every passage from the set of ``(cell, direction)`` edge ends a known path uses."""
+def circuit_with_passages(
+    model: cp_model.CpModel,
+    neighbours: np.ndarray,
+    fixed_in: np.ndarray,
+    fixed_out: np.ndarray,
+    links: list[tuple[int, int]],
+    turn_w: np.ndarray,
+    move_w: np.ndarray,
+) -> tuple[dict[tuple[int, int], cp_model.IntVar], list, list[tuple[int, int, int, cp_model.IntVar]]]:
+    """Move literals in one ``AddCircuit``, with their passages (:func:`add_passages`).
+
+    There is a move from every cell whose move out is :data:`FREE` to every
+    neighbour whose move in is; each ``(exit, entry)`` of ``links`` is closed
+    through a dummy node of its own, fixed on. Returns the move literals keyed
+    ``(cell, direction)``, the weighted objective terms (moves and turns) and
+    the passages.
+    """
+    m = len(neighbours)
+    arcs: dict[tuple[int, int], cp_model.IntVar] = {}
+    circuit = []
+    terms: list = []
+    for a in range(m):
+        if fixed_out[a] != FREE:
+            continue
+        for d in range(8):
+            b = int(neighbours[a, d])
+            if b < 0 or fixed_in[b] != FREE:
+                continue
+            x = model.NewBoolVar("")
+            arcs[(a, d)] = x
+            circuit.append((a, b, x))
+            if move_w[d]:
+                terms.append(int(move_w[d]) * x)
+    one = model.NewConstant(1)
+    for j, (exit_, entry) in enumerate(links):
+        circuit.append((int(exit_), m + j, one))
+        circuit.append((m + j, int(entry), one))
+    model.AddCircuit(circuit)
+    turns, passages = add_passages(model, neighbours, arcs, fixed_in, fixed_out, turn_w)
+    return arcs, terms + turns, passages
+
+
+def hint_path(model: cp_model.CpModel, neighbours: np.ndarray, arcs, passages, moves: set[tuple[int, int]]) -> None:
+    """Hint the moves ``(cell, direction)`` of a known path and the passages they make."""
+    for key, x in arcs.items():
+        model.AddHint(x, key in moves)
+    ends = moves | {(int(neighbours[a, d]), (d + 4) % 8) for a, d in moves}
     for a, d1, d2, x in passages:
-        model.AddHint(x, (a, d1) in used and (d2 < 0 or (a, d2) in used))
+        model.AddHint(x, (a, d1) in ends and (d2 < 0 or (a, d2) in ends))
 
 
 def build_model(problem: Problem) -> CoverageModel:
@@ -186,31 +231,12 @@ def build_model(problem: Problem) -> CoverageModel:
     move_w = np.rint(problem.cost.move_weights() * SCALE).astype(np.int64)
 
     m = cp_model.CpModel()
-    arcs: dict[tuple[int, int], cp_model.IntVar] = {}
-    circuit = []
-    terms: list = []
-    for u in range(n):
-        if u == end:
-            continue
-        for d in range(8):
-            v = int(nb[u, d])
-            if v < 0 or v == start:
-                continue
-            x = m.NewBoolVar(f"x{u}_{d}")
-            arcs[(u, d)] = x
-            circuit.append((u, v, x))
-            if move_w[d]:
-                terms.append(int(move_w[d]) * x)
-    closing = m.NewConstant(1)
-    circuit.append((end, n, closing))
-    circuit.append((n, start, closing))
-    m.AddCircuit(circuit)
     fixed_in = np.full(n, FREE)
     fixed_out = np.full(n, FREE)
     fixed_in[start] = NO_HEADING
     fixed_out[end] = NO_HEADING
-    turns, passages = add_passages(m, nb, arcs, fixed_in, fixed_out, turn_w)
-    m.Minimize(sum(terms + turns))
+    arcs, terms, passages = circuit_with_passages(m, nb, fixed_in, fixed_out, [(end, start)], turn_w, move_w)
+    m.Minimize(sum(terms))
     return CoverageModel(model=m, arcs=arcs, objective_scale=SCALE, passages=passages)
 
 
@@ -229,16 +255,9 @@ def read_path(problem: Problem, cm: CoverageModel, solver: cp_model.CpSolver) ->
 
 def add_hint(problem: Problem, cm: CoverageModel, path: np.ndarray) -> None:
     """Hint a known path to the solver."""
-    rc = problem.grid.cell_rc
-    on = set()
-    for u, v in zip(path[:-1], path[1:]):
-        dr, dc = rc[v] - rc[u]
-        d = int(np.flatnonzero((DIRECTIONS[:, 0] == dr) & (DIRECTIONS[:, 1] == dc))[0])
-        on.add((int(u), d))
-    for key, x in cm.arcs.items():
-        cm.model.AddHint(x, key in on)
-    nb = problem.grid.neighbours
-    hint_passages(cm.model, cm.passages, on | {(int(nb[c, d]), (d + 4) % 8) for c, d in on})
+    codes = move_codes(problem.grid.cell_rc[path])
+    on = set(zip(np.asarray(path[:-1]).tolist(), codes.tolist()))
+    hint_path(cm.model, problem.grid.neighbours, cm.arcs, cm.passages, on)
 
 
 class _Progress(cp_model.CpSolverSolutionCallback):

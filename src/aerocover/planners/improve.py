@@ -46,7 +46,7 @@ from ..problem import Problem
 from . import register
 from .base import Callback, History, Result, Stop, make_result
 from .construct import ConstructParams, construct_paths, restart_deadline, surrogate_cost
-from .exact import FREE, NO_HEADING, SCALE, add_passages, heading_change, hint_passages
+from .exact import FREE, NO_HEADING, SCALE, circuit_with_passages, heading_change, hint_path
 
 
 
@@ -153,30 +153,9 @@ def window_model(problem: Problem, path: np.ndarray, moves: np.ndarray, inside: 
         fixed_out[exits[j]] = moves[lasts[j]] if lasts[j] < n - 1 else NO_HEADING
 
     model = cp_model.CpModel()
-    one = model.NewConstant(1)
     neighbours = np.where(nb[cells] >= 0, local[np.maximum(nb[cells], 0)], -1)
-    arcs: dict[tuple[int, int], cp_model.IntVar] = {}  # (local cell, direction) -> literal
-    circuit = []
-    terms = []
-    for a in range(m):
-        if fixed_out[a] != FREE:
-            continue
-        for d in range(8):
-            b = int(neighbours[a, d])
-            if b < 0 or fixed_in[b] != FREE:
-                continue
-            x = model.NewBoolVar("")
-            arcs[(a, d)] = x
-            circuit.append((a, b, x))
-            if move_w[d]:
-                terms.append(int(move_w[d]) * x)
-    for j in range(k):
-        dummy = m + j
-        circuit.append((int(exits[j]), dummy, one))
-        circuit.append((dummy, int(entries[(j + 1) % k]), one))
-    model.AddCircuit(circuit)
-    turns, passages = add_passages(model, neighbours, arcs, fixed_in, fixed_out, turn_w)
-    terms += turns
+    links = [(exits[j], entries[(j + 1) % k]) for j in range(k)]
+    arcs, terms, passages = circuit_with_passages(model, neighbours, fixed_in, fixed_out, links, turn_w, move_w)
     # the current crossings cost this much in the model's units: ask for no worse
     current = 0
     for i in range(n - 1):
@@ -188,14 +167,12 @@ def window_model(problem: Problem, path: np.ndarray, moves: np.ndarray, inside: 
     objective = sum(terms)
     model.Add(objective <= current)
     model.Minimize(objective)
-    # hint the current path
-    used = set()
-    for i in np.flatnonzero(flag[:-1] & flag[1:]).tolist():
-        a, d = int(local[path[i]]), int(moves[i])
-        used |= {(a, d), (int(local[path[i + 1]]), (d + 4) % 8)}
-    for key, x in arcs.items():
-        model.AddHint(x, key in used)
-    hint_passages(model, passages, used)
+    # hint the current path, with both arcs of every edge it uses on: measured,
+    # 30 s of windows from two starts on nl-arable-5m then reach 296 turns
+    # each, where hinting only the path's own arcs reaches 302 and 303
+    inner = np.flatnonzero(flag[:-1] & flag[1:])
+    on = set(zip(local[path[inner]].tolist(), moves[inner].tolist()))
+    hint_path(model, neighbours, arcs, passages, on | {(int(neighbours[a, d]), (d + 4) % 8) for a, d in on})
     return _Window(model, cells, arcs, neighbours, list(zip(firsts.tolist(), lasts.tolist())), entries, exits)
 
 
