@@ -63,7 +63,9 @@ class LnsParams:
     min_window, max_window : int
         Range the adaptive side stays in.
     window_time : float
-        Seconds a window should take: the side grows while CP-SAT proves
+        CP-SAT deterministic time (about seconds) a window should take,
+        measured in deterministic time so that a seed gives the same windows
+        on any machine: the side grows while CP-SAT proves
         windows optimal in less than half of it and shrinks when a window
         takes more than twice as long or is not proven. Small windows prove
         far faster per cell (measured: 16 cells in 0.03 s, 36 in 0.3 s).
@@ -279,9 +281,8 @@ def improve(
             # 36-cell windows proven in 0.17 s without it, 1.2 s with it)
             solver.parameters.cp_model_presolve = False
         solver.parameters.random_seed = int(seed_stream.integers(0, 2**31 - 1))
-        tic = time.perf_counter()
         code = solver.Solve(win.model)
-        took = time.perf_counter() - tic
+        took = solver.deterministic_time  # not the wall clock, so that a seed gives the same windows anywhere
         stats["windows"] += 1
         if code == cp_model.OPTIMAL:
             stats["proven"] += 1
