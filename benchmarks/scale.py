@@ -120,6 +120,10 @@ def main() -> None:
             continue
         best = min(ok, key=lambda r: r.cost.turns)
         mean = statistics.mean(r.cost.turns for r in ok)
+        proven_in_run = max(r.lower_bound for r in ok)  # CP-SAT's own bound, where auto ran it
+        if proven_in_run > bound:
+            bound = proven_in_run
+            bound_note += f"; {bound} by CP-SAT in the run"
         gap = (best.cost.turns - bound) / best.cost.turns if best.cost.turns else 0.0
         points.append((inst.grid.n, statistics.mean(secs), gap))
         how = ", ".join(sorted({"+".join(r.extra.get("ran", [])) for r in ok}))
@@ -170,7 +174,9 @@ def main() -> None:
         "instance, before the runs, and its seconds are given beside it; it is the larger of the line-cover "
         "bound (`line`; `*`: its integer programme was not solved, so its dual bound or, above 3,000 cells, "
         "its linear relaxation is used) and the cycle-cover bound (`cycle`: HiGHS up to 400 cells, with the "
-        "integer programme by CP-SAT for one unit of deterministic time up to 160 cells; PDLP above). The gap is "
+        "integer programme by CP-SAT for one unit of deterministic time up to 160 cells; PDLP above). Where the "
+        "bound that CP-SAT proved inside a run of `auto` (`Result.lower_bound`) is higher, the table gives that "
+        "one too and the gap uses it. The gap is "
         "(turns - bound) / turns. `how`: which parts of `auto` ran.",
         "",
         *rows,

@@ -62,3 +62,28 @@ def test_bad_parameters_are_input_errors():
         AutoParams(exact_share=0)
     with pytest.raises(InputError):
         AutoParams(exact_workers=0)
+
+
+def test_cp_sat_runs_beside_lns_after_its_head_start(load):
+    problem = load("star-30-s11").problem(CostModel(objective="turns"))
+    result = solve(problem, "auto", rng=0, params=AutoParams(head_start=0.0), stop=Stop(time_limit=20))
+    assert result.extra["ran"] == ["construct", "exact", "lns"]
+    assert "beside" in result.message
+    assert result.status == "optimal" and result.turns == 13  # by CP-SAT, or by LNS meeting its bound
+    assert result.lower_bound == 13 and result.runtime < 20
+
+
+def test_a_reproducible_run_keeps_cp_sat_alone(load):
+    problem = load("star-30-s11").problem(CostModel(objective="turns"))
+    result = solve(problem, "auto", rng=0, params=AutoParams(head_start=0.0),
+                   stop=Stop(time_limit=20, max_iterations=5))
+    assert "beside" not in result.message
+
+
+def test_the_lower_bound_is_cp_sats_where_it_is_higher(load):
+    from aerocover.bounds import turn_lower_bound
+
+    problem = load("L-48").problem(CostModel(objective="turns"))
+    result = solve(problem, "exact", rng=0, stop=Stop(time_limit=30))
+    assert result.status == "optimal" and result.turns == 15
+    assert result.lower_bound == 15 > turn_lower_bound(problem.grid, ends=(problem.start, problem.end))

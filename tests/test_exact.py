@@ -1,4 +1,4 @@
-"""The CP-SAT passage model against exhaustive enumeration on tiny areas."""
+"""The CP-SAT models (credit and passage forms) against exhaustive enumeration on tiny areas."""
 
 from __future__ import annotations
 
@@ -88,3 +88,53 @@ def test_no_path_is_proven_where_enumeration_finds_none():
     assert not list(_all_paths(problem))
     with pytest.raises(NoPathError):
         solve(problem, "exact", rng=0, stop=Stop(time_limit=10))
+
+
+def test_the_turn_form_follows_the_weights():
+    from aerocover.planners.exact import build_model
+
+    grid = Grid.from_strings(["....", "....", "...."])
+    for objective, kind in (("turns", "credits"), ("weighted", "passages"), ("time", "passages")):
+        problem = make_problem(grid, (0, 0), (2, 0), CostModel(objective=objective, cell_size=(10.0, 10.0)))
+        assert build_model(problem).turns.kind == kind
+
+
+@pytest.mark.parametrize("objective", ["turns", "weighted"])
+def test_a_window_costs_its_crossings_exactly(objective):
+    # what the window model says a re-solve saves is what the path really saves,
+    # so the fixed headings at the window's entries and exits are costed right
+    from ortools.sat.python import cp_model
+
+    from aerocover.planners.construct import construct_paths
+    from aerocover.planners.exact import SCALE
+    from aerocover.planners.improve import _directions, splice, window_model
+
+    grid = Grid.from_strings(["..........", "..........", "...#......", "..........", "....##....",
+                              "..........", ".........."])
+    problem = make_problem(grid, (0, 0), (6, 9), CostModel(objective=objective))
+    path = construct_paths(problem, np.random.default_rng(0))[-1]  # the worst sweep: room to improve
+    moves = _directions(grid.neighbours, path)
+    rng = np.random.default_rng(5)
+    rc = grid.cell_rc
+    saved_somewhere = False
+    for _ in range(12):
+        r0, c0 = int(rng.integers(0, 4)), int(rng.integers(0, 6))
+        inside = (rc[:, 0] >= r0) & (rc[:, 0] < r0 + 4) & (rc[:, 1] >= c0) & (rc[:, 1] < c0 + 5)
+        values = []
+        for forced in (True, False):
+            win = window_model(problem, path, moves, inside)
+            if forced:  # the current path's own crossings
+                local = {int(g): i for i, g in enumerate(win.cells)}
+                own = {(local[int(path[i])], int(moves[i])) for i in range(len(path) - 1)
+                       if inside[path[i]] and inside[path[i + 1]]}
+                for key, x in win.arcs.items():
+                    win.model.Add(x == int(key in own))
+            solver = cp_model.CpSolver()
+            solver.parameters.num_workers = 1
+            assert solver.Solve(win.model) == cp_model.OPTIMAL
+            values.append(solver.ObjectiveValue())
+        new = splice(path, win, solver)
+        real = (surrogate_cost(problem, path) - surrogate_cost(problem, new)) * SCALE
+        assert real == pytest.approx(values[0] - values[1], abs=1e-6 * SCALE)
+        saved_somewhere |= real > 0
+    assert saved_somewhere

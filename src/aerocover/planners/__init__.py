@@ -15,6 +15,7 @@ line-cover lower bound and the run time.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from typing import Callable
 
@@ -72,6 +73,11 @@ def solve(
 ) -> Result:
     """Plan a coverage path for ``problem`` with ``planner``.
 
+    With ``bound``, ``Result.lower_bound`` is a proven lower bound on the
+    turns of any path: :func:`aerocover.bounds.turn_lower_bound`, or under
+    the ``turns`` objective the planner's own bound where it is higher (a
+    path proven optimal is its own bound, and nothing more is computed).
+
     Raises :class:`~aerocover.errors.NoPathError` where no path exists (with
     the reason) or the planner found none within its limits.
     """
@@ -89,7 +95,13 @@ def solve(
     if bound:
         from ..bounds import turn_lower_bound
 
-        lower = turn_lower_bound(problem.grid, ends=(problem.start, problem.end))
+        turns_objective = problem.cost.objective == "turns"
+        if turns_objective and result.status == "optimal":
+            lower = result.cost.turns  # proven: the path's turns are the bound
+        else:
+            lower = turn_lower_bound(problem.grid, ends=(problem.start, problem.end))
+            if turns_objective and result.bound is not None:  # the planner's own proven bound
+                lower = max(lower, int(math.ceil(result.bound - 1e-6)))
         if result.cost.turns < lower:  # a bound above a real path is a bug
             raise AssertionError(f"lower bound {lower} above a path with {result.cost.turns} turns")
     return dataclasses.replace(

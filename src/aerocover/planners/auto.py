@@ -3,10 +3,24 @@
 ``auto`` first builds the sweep constructor's paths
 (:mod:`aerocover.planners.construct`). Small areas (``exact_cells`` cells or
 fewer) then go to the CP-SAT model of :mod:`aerocover.planners.exact`,
-hinted with the best of them, for a share of the time limit; where CP-SAT
-proves the optimum, that is the answer. Otherwise the better of CP-SAT's
-incumbent and the constructed path is improved by large neighbourhood
-search (:mod:`aerocover.planners.improve`) for the rest of the time.
+hinted with the best of them:
+
+- Under ``turns`` (the model's credit form) CP-SAT's core-guided search
+  gets a head start (``head_start`` seconds) and then keeps running in a
+  thread beside large neighbourhood search
+  (:mod:`aerocover.planners.improve`) for the whole time limit. The search
+  stops as soon as CP-SAT proves an optimum or LNS reaches CP-SAT's
+  proven bound (the path is then proven optimal too), and the better path
+  wins. Measured with a 7.5 s limit (``python benchmarks/scale.py``):
+  star-100 proven optimal (30) with every seed, blocks-150 45 or 46 turns,
+  where CP-SAT for 4.5 s and then LNS gave 31 and 45 to 49.
+- Otherwise (the passage form), CP-SAT runs alone for a share of the time
+  limit; where it proves the optimum, that is the answer, else the better of
+  its incumbent and the constructed path goes to LNS for the rest.
+- With a :class:`~aerocover.planners.Stop` that has ``max_iterations``
+  (a reproducible run), CP-SAT always runs alone first.
+
+Larger areas go from the constructor straight to LNS.
 ``Result.extra["ran"]`` says which parts ran and ``message`` says it
 in words; the gap to the lower bound is added by
 :func:`aerocover.planners.solve`.
@@ -47,14 +61,16 @@ class AutoParams:
         (measured with 57.5 s for the whole of ``auto``: 295 turns at 0.25,
         346 at 0.1, 303 at 0.5).
     exact_share : float
-        Share of the time limit CP-SAT may use there.
+        Share of the time limit CP-SAT may use there when it runs alone.
     exact_time : float
         ... and at most this many seconds.
+    head_start : float
+        Seconds CP-SAT's core search runs alone before LNS starts beside
+        it; long enough to prove most small areas (the shared ones with a
+        proven optimum take 0.1 to 1.4 s, fr-vineyard-857 up to 5 s).
     exact_workers : int
-        CP-SAT workers there. Three prove the small shared areas fastest on
-        two cores (measured with ``turns``: L-48 proven in 0.6 to 2.5 s over
-        six seeds, holes-60 in 0.7 to 1.1 s, where two workers did not prove
-        L-48 in 4 s and eight took about 3 s for holes-60).
+        CP-SAT workers on the passage form (``weighted``, ``time``); three
+        prove it fastest on two cores (:mod:`aerocover.planners.exact`).
     lns : LnsParams or None
         Settings of the constructor and the improver.
     """
@@ -64,6 +80,7 @@ class AutoParams:
     construct_share: float = 0.25
     exact_time: float = 5.0
     exact_workers: int = 3
+    head_start: float = 1.0
     lns: LnsParams | None = None
 
     def __post_init__(self) -> None:
@@ -75,6 +92,8 @@ class AutoParams:
             raise InputError("construct_share must lie in (0, 1)")
         if self.exact_workers < 1:
             raise InputError("exact_workers must be at least 1")
+        if not self.head_start >= 0:
+            raise InputError("head_start must be >= 0")
         if not self.exact_time > 0:
             raise InputError("exact_time must be positive")
 
@@ -84,45 +103,97 @@ def default_time_limit(n: int) -> float:
     return float(min(300.0, max(10.0, n / 120.0)))
 
 
-def _exact(problem: Problem, hint: np.ndarray, rng: np.random.Generator, limit: float,
-           target: float | None, workers: int) -> tuple[np.ndarray, str, float | None, float]:
-    """CP-SAT on the whole area from a hinted path: ``(path, status name, bound, seconds)``.
+class _CpSat:
+    """CP-SAT on the whole area from a hinted path, run here or in a thread beside LNS.
 
-    The model is :func:`aerocover.planners.exact.build_model`; the bound is
-    in objective units (turns, or J including K2).
+    The model is :func:`aerocover.planners.exact.build_model`, its portfolio
+    :func:`aerocover.planners.exact.configure`. Objective values and bounds
+    are in the surrogate's units without the paper's K2 (as in
+    :func:`~aerocover.planners.construct.surrogate_cost`).
     """
-    from ortools.sat.python import cp_model
 
-    from .exact import add_hint, build_model, read_path
+    def __init__(self, problem: Problem, hint: np.ndarray, rng: np.random.Generator, limit: float,
+                 target: float | None, workers: int):
+        from ortools.sat.python import cp_model
 
-    cm = build_model(problem)
-    add_hint(problem, cm, hint)
-    solver = cp_model.CpSolver()
-    solver.parameters.num_workers = workers
-    solver.parameters.max_time_in_seconds = float(limit)
-    solver.parameters.random_seed = int(rng.integers(0, 2**31 - 1))
-    if target is not None and problem.cost.objective != "time":
-        k2 = problem.cost.k2 if problem.cost.objective == "weighted" else 0.0
-        stop_at = int(round((target - k2) * cm.objective_scale))
+        from .exact import add_hint, build_model, configure
 
-        class _Enough(cp_model.CpSolverSolutionCallback):
-            def on_solution_callback(self) -> None:
-                if self.ObjectiveValue() <= stop_at:
-                    self.StopSearch()
+        self.problem = problem
+        self.hint = hint
+        self.cm = build_model(problem)
+        add_hint(problem, self.cm, hint)
+        self.solver = cp_model.CpSolver()
+        configure(self.solver, self.cm, workers)
+        self.solver.parameters.max_time_in_seconds = float(limit)
+        self.solver.parameters.random_seed = int(rng.integers(0, 2**31 - 1))
+        self.core = self.cm.turns.kind == "credits" and self.solver.parameters.use_lns is False
+        self.bound = -math.inf  # best proven bound so far
+        self.code = None
+        self.error: BaseException | None = None
+        self._thread = None
+        scale = self.cm.objective_scale
+        stop_at = None
+        if target is not None and problem.cost.objective != "time":
+            k2 = problem.cost.k2 if problem.cost.objective == "weighted" else 0.0
+            stop_at = (target - k2) * scale + 1e-6
 
-        code = solver.Solve(cm.model, _Enough())
-    else:
-        code = solver.Solve(cm.model)
-    if code == cp_model.INFEASIBLE:
-        raise NoPathError("CP-SAT proved that no path visits every cell once between take-off and landing", proven=True)
-    if code not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-        return hint, solver.StatusName(code), None, solver.WallTime()
-    bound = solver.BestObjectiveBound() / cm.objective_scale
-    if problem.cost.objective == "weighted":
-        bound += problem.cost.k2
-    elif problem.cost.objective == "turns":
-        bound = float(math.ceil(bound - 1e-6))
-    return read_path(problem, cm, solver), solver.StatusName(code), bound, solver.WallTime()
+        class _Watch(cp_model.CpSolverSolutionCallback):
+            def on_solution_callback(inner) -> None:
+                if stop_at is not None and inner.ObjectiveValue() <= stop_at:
+                    inner.StopSearch()
+
+        self._watch = _Watch()
+        self.solver.best_bound_callback = self._on_bound
+
+    def _on_bound(self, value: float) -> None:
+        self.bound = max(self.bound, value / self.cm.objective_scale)
+
+    def run(self) -> None:
+        try:
+            self.code = self.solver.Solve(self.cm.model, self._watch)
+        except BaseException as e:  # re-raised in the caller's thread by outcome()
+            self.error = e
+
+    def start(self) -> None:
+        import threading
+
+        self._thread = threading.Thread(target=self.run, name="aerocover-cp-sat", daemon=True)
+        self._thread.start()
+
+    def wait(self, seconds: float) -> None:
+        """Wait at most ``seconds`` for the search in the thread to end."""
+        if self._thread is not None:
+            self._thread.join(timeout=seconds)
+
+    def done(self) -> bool:
+        return self.code is not None or self.error is not None
+
+    def finish(self) -> None:
+        """Stop the search (where it still runs) and wait for it."""
+        if self._thread is not None:
+            self.solver.StopSearch()
+            self._thread.join()
+
+    def outcome(self) -> tuple[np.ndarray, str, float | None, float]:
+        """``(path, status name, bound, seconds)``; the bound in the objective's units (turns, or J with K2)."""
+        from ortools.sat.python import cp_model
+
+        from .exact import read_path
+
+        if self.error is not None:
+            raise self.error
+        code = self.code
+        if code == cp_model.INFEASIBLE:
+            raise NoPathError("CP-SAT proved that no path visits every cell once between take-off and landing",
+                              proven=True)
+        if code not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+            return self.hint, self.solver.StatusName(code), None, self.solver.WallTime()
+        bound = self.solver.BestObjectiveBound() / self.cm.objective_scale
+        if self.problem.cost.objective == "weighted":
+            bound += self.problem.cost.k2
+        elif self.problem.cost.objective == "turns":
+            bound = max(0.0, float(math.ceil(bound - 1e-6)))
+        return read_path(self.problem, self.cm, self.solver), self.solver.StatusName(code), bound, self.solver.WallTime()
 
 
 @register("auto")
@@ -159,41 +230,88 @@ def plan_auto(
                                  deadline=restart_deadline(stop, share * (deadline - time.perf_counter())))
     start_path = min(candidates, key=lambda p: surrogate_cost(problem, p))
     exact_note = ""
-    exact_limit = min(params.exact_share * budget, params.exact_time, max(deadline - time.perf_counter(), 0.01))
+    exact_objective = problem.cost.objective in ("turns", "weighted")
+    beside: _CpSat | None = None
     if small:
         ran.append("exact")
-        path, code, bound, wall = _exact(problem, start_path, streams[0], exact_limit, stop.target,
-                                         workers=params.exact_workers)
-        exact_objective = problem.cost.objective in ("turns", "weighted")
-        if code == "OPTIMAL" or (stop.target is not None and stop.reached(problem.objective(path))):
-            if code == "OPTIMAL":
-                what = "proved optimal" if exact_objective else "proved optimal for the flight-time surrogate"
+        left = max(deadline - time.perf_counter(), 0.01)
+        cp = _CpSat(problem, start_path, streams[0], left, stop.target, params.exact_workers)
+        # the core search runs beside LNS for the whole budget, after a head
+        # start in which it proves most small areas; not where max_iterations
+        # asks for a reproducible answer, nor on the passage form
+        if cp.core and stop.max_iterations is None:
+            cp.start()
+            cp.wait(min(params.head_start, left))
+            if cp.done():
+                cp.finish()
             else:
-                what = "reached the target"
-            return make_result(
-                problem, path, planner="auto",
-                status="optimal" if code == "OPTIMAL" and exact_objective else "feasible",
-                bound=bound if exact_objective else None, params=params,
-                message=f"exact CP-SAT {what} in {time.perf_counter() - t0:.2f} s",
-                extra={"ran": ran, "cp_sat_status": code, "wall_time": wall},
-            )
-        if surrogate_cost(problem, path) <= surrogate_cost(problem, start_path):
-            start_path = path
-        exact_note = f"CP-SAT not proven in {exact_limit:.3g} s; "
+                beside = cp
+        else:
+            cp.solver.parameters.max_time_in_seconds = min(params.exact_share * budget, params.exact_time, left)
+            cp.run()
+        if beside is None:
+            path, code, bound, wall = cp.outcome()
+            if code == "OPTIMAL" or (stop.target is not None and stop.reached(problem.objective(path))):
+                if code == "OPTIMAL":
+                    what = "proved optimal" if exact_objective else "proved optimal for the flight-time surrogate"
+                else:
+                    what = "reached the target"
+                return make_result(
+                    problem, path, planner="auto",
+                    status="optimal" if code == "OPTIMAL" and exact_objective else "feasible",
+                    bound=bound if exact_objective else None, params=params,
+                    message=f"exact CP-SAT {what} in {time.perf_counter() - t0:.2f} s",
+                    extra={"ran": ran, "cp_sat_status": code, "wall_time": wall},
+                )
+            if surrogate_cost(problem, path) <= surrogate_cost(problem, start_path):
+                start_path = path
+            exact_note = f"CP-SAT not proven in {cp.solver.parameters.max_time_in_seconds:.3g} s; "
     target = None
     if stop.target is not None and problem.cost.objective != "time":
         target = stop.target - (problem.cost.k2 if problem.cost.objective == "weighted" else 0.0)
     ran.append("lns")
-    path, stats = improve(problem, start_path, rng=streams[2], deadline=deadline, params=lns,
-                          target=target, max_windows=stop.max_iterations, callback=callback)
+    enough = None
+    if beside is not None:
+        integral = problem.cost.objective == "turns"
+
+        def enough(cost: float) -> bool:
+            bound = beside.bound
+            if integral and math.isfinite(bound):
+                bound = math.ceil(bound - 1e-6)
+            return beside.done() or cost <= bound + 1e-6
+
+    try:
+        path, stats = improve(problem, start_path, rng=streams[2], deadline=deadline, params=lns,
+                              target=target, max_windows=stop.max_iterations, callback=callback, enough=enough)
+    finally:
+        if beside is not None:
+            beside.finish()
     t, v = stats.pop("trace")
-    exact_objective = problem.cost.objective in ("turns", "weighted")
     status = "optimal" if stats["whole"] and exact_objective else "feasible"
+    bound = None
+    if beside is not None:
+        cp_path, code, bound, wall = beside.outcome()
+        if not exact_objective:
+            bound = None
+        if code == "OPTIMAL" or surrogate_cost(problem, cp_path) < surrogate_cost(problem, path) - 1e-9:
+            what = "proved optimal" if code == "OPTIMAL" and exact_objective else "found the best path"
+            return make_result(
+                problem, cp_path, planner="auto",
+                status="optimal" if code == "OPTIMAL" and exact_objective else "feasible",
+                bound=bound, params=params,
+                message=(f"exact CP-SAT {what} in {time.perf_counter() - t0:.2f} s, "
+                         f"beside LNS ({stats['windows']} windows)"),
+                extra={**stats, "ran": ran, "cp_sat_status": code, "wall_time": wall},
+            )
+        if bound is not None and problem.objective(path) <= bound + 1e-6:
+            status = "optimal"
+        exact_note = "CP-SAT's core search beside; "
     return make_result(
-        problem, path, planner="auto", status=status, params=params,
+        problem, path, planner="auto", status=status, params=params, bound=bound,
         history=History(best=v, mean=v),
         message=(exact_note + f"sweep construction + LNS ({stats['windows']} windows, "
-                 f"{stats['improved']} improving)"),
+                 f"{stats['improved']} improving)"
+                 + (", matching CP-SAT's bound" if status == "optimal" and beside is not None else "")),
         extra={**stats, "ran": ran, "trace_seconds": t.tolist(),
                "start_cost": surrogate_cost(problem, start_path)},
     )

@@ -6,33 +6,44 @@ The model (:func:`build_model`):
   ``AddCircuit`` constraint over the cells plus a dummy node, with the arcs
   ``landing -> dummy -> take-off`` fixed, so that every circuit is a
   Hamiltonian path from take-off to landing;
-- at every cell, one boolean per *passage*: the pair of neighbours the path
-  joins there (one neighbour at the take-off and landing cells), exactly
-  one per cell, as in the cycle-cover programme of
-  :func:`aerocover.bounds.cycle_cover_programme`; a passage uses the edge
-  to a neighbour exactly when one of the two arcs along that edge is used;
-- minimise the turn weight of each passage's heading change plus the move
-  weights over the arcs (:meth:`~aerocover.cost.CostModel.turn_weights`,
-  :meth:`~aerocover.cost.CostModel.move_weights`), scaled to integers.
+- the turn costs (:meth:`~aerocover.cost.CostModel.turn_weights`) in one of
+  two forms (:func:`add_turns`), plus the move weights over the arcs
+  (:meth:`~aerocover.cost.CostModel.move_weights`), scaled to integers and
+  minimised.
 
-The passages are undirected, so the model has half the turn literals of
-one per (incoming, outgoing) direction pair, and its linear relaxation is
-the cycle-cover relaxation, which is tight on most of the shared areas.
-Measured against that directed form, with two workers and a 7 s limit
-(``turns``): L-48 found optimal (15) in 0.7 s where the directed form took
-17 s, ring-84 and holes-60 proven in 0.8 and 2.8 s where the directed form
-proved neither, blocks-150 45 turns against 46.
+Where every turn weighs the same (the ``turns`` objective) the turns are
+*credits* (:func:`add_turn_credits`): a cell joined on both sides costs one
+turn unless it goes straight on, and a straight passage is a literal that
+may be on only with the move in and the move out along the same heading,
+at most eight a cell. The objective is then a sum of unit literals, which
+CP-SAT's core-guided search bounds well; it gets a core to itself, with the
+feasibility-jump local search beside it (:func:`configure`). Measured with
+a 7 s limit over three or four seeds: star-100 proven optimal (30) in 3.1 to
+3.5 s (with the default portfolio of three workers 4.2 to 5.7 s; the
+passage form below did not prove it in 7 s, 31 to 34 turns, and took
+28 s); L-48 in 0.3 to 1.4 s, fr-vineyard-857 in 1.6 to 5.4 s, every other
+shared area with a proven optimum in under 1 s; blocks-150 proven optimal
+at 43 turns in 39 s with one seed of the default portfolio.
+
+Otherwise (``weighted``, ``time``) the turns are *passages*
+(:func:`add_passages`): at every cell one boolean per pair of neighbours
+the path joins there (one neighbour at the take-off and landing cells),
+exactly one per cell, as in the cycle-cover programme of
+:func:`aerocover.bounds.cycle_cover_programme`; a passage uses the edge to a
+neighbour exactly when one of the two arcs along that edge is used, and
+costs the turn weight of its heading change. Its linear relaxation is the
+cycle-cover relaxation, which proves these weighted objectives where the
+credit form does not: measured with three workers and 7 s, holes-60
+proven under ``weighted`` in 3.7 s (credits: 42 to 44 unproven) and under
+``time`` in 4.4 to 4.9 s (credits: unproven). CP-SAT's portfolio needs
+several workers for it; on two cores three prove the shared areas fastest
+(two leave L-48 unproven, eight are slower on most).
 
 For ``turns`` and ``weighted`` the weights are exact, so an ``OPTIMAL``
 answer is the proven optimum. For ``time`` they are the long-leg surrogate
 of the flight-time model; the path is then proven best for the surrogate,
 and reported as ``feasible`` with the true flight time from
 :func:`~aerocover.cost.evaluate`.
-
-CP-SAT's portfolio needs several workers to prove these models; on two
-cores three prove the shared areas fastest (measured with ``turns`` and a
-5 s limit: every shared area with a proven optimum proven in under 4 s,
-where two workers leave L-48 unproven and eight are slower on most).
 """
 
 from __future__ import annotations
@@ -60,7 +71,11 @@ class ExactParams:
     Parameters
     ----------
     num_workers : int
-        CP-SAT search workers (the module docstring says why three).
+        CP-SAT search workers on the passage form (the module docstring
+        says why three).
+    core_search : bool
+        On the credit form (``turns``), run CP-SAT's core-guided search
+        alone, with its local search beside it (:func:`configure`).
     time_limit : float
         Seconds, used when the :class:`~aerocover.planners.Stop` has none.
     hint : bool
@@ -71,6 +86,7 @@ class ExactParams:
     """
 
     num_workers: int = 3
+    core_search: bool = True
     time_limit: float = 60.0
     hint: bool = True
     log: bool = False
@@ -83,13 +99,26 @@ class ExactParams:
 
 
 @dataclass
+class TurnLiterals:
+    """The literals that cost a model's turns, as made by :func:`add_turns`.
+
+    ``kind`` is ``"credits"`` (:func:`add_turn_credits`: entries are
+    ``(cell, heading in, heading out, literal)``) or ``"passages"``
+    (:func:`add_passages`: ``(cell, direction, direction or -1, literal)``).
+    """
+
+    kind: str
+    items: list[tuple[int, int, int, cp_model.IntVar]]
+
+
+@dataclass
 class CoverageModel:
     """A CP-SAT model of a coverage path and the literals needed to read it."""
 
     model: cp_model.CpModel
     arcs: dict[tuple[int, int], cp_model.IntVar]  # (cell, direction) -> literal
     objective_scale: int
-    passages: list[tuple[int, int, int, cp_model.IntVar]]  # (cell, direction, direction or -1, literal)
+    turns: TurnLiterals
 
 
 FREE = -2  #: a cell whose move in (or out) the model chooses
@@ -170,7 +199,104 @@ def add_passages(
     return terms, passages
 
 
-def circuit_with_passages(
+def add_turn_credits(
+    model: cp_model.CpModel,
+    neighbours: np.ndarray,
+    arcs: dict[tuple[int, int], cp_model.IntVar],
+    fixed_in: np.ndarray,
+    fixed_out: np.ndarray,
+    turn_w: np.ndarray,
+) -> tuple[list, list[tuple[int, int, int, cp_model.IntVar]]]:
+    """Turn costs of a circuit model as credits against the dearest turn.
+
+    Each cell joined on both sides costs the largest weight of a heading
+    change the grid allows (45 to 135 degrees) less a credit for every
+    cheaper (move in, move out) pair it takes. A pair's literal may be on
+    only with its move in and its move out; the pairs sharing a move are
+    bounded together by that move's literal. Where one side is fixed
+    (``fixed_in`` a heading, or a fixed move out), the other side's move
+    literal is the pair's literal. Path ends cost nothing; cells fixed on
+    both sides get nothing.
+
+    Under ``turns`` only the straight pairs earn a credit, eight literals
+    a cell at most, against the passages' 28, and the objective is a sum of
+    unit-weight literals, which CP-SAT's core search bounds well.
+
+    Returns the weighted objective terms (an integer constant among them)
+    and the credit pairs ``(cell, heading in, heading out, literal)``.
+    """
+    m = len(neighbours)
+    terms: list = []
+    pairs: list[tuple[int, int, int, cp_model.IntVar]] = []
+    dearest = int(max(turn_w[1:4]))
+    credit = dearest - turn_w
+    for c in range(m):
+        if fixed_in[c] == NO_HEADING or fixed_out[c] == NO_HEADING:
+            continue
+        if fixed_in[c] != FREE and fixed_out[c] != FREE:
+            continue
+        if fixed_in[c] != FREE:
+            ins = {int(fixed_in[c]): None}
+        else:
+            ins = {}
+            for d in range(8):
+                b = int(neighbours[c, (d + 4) % 8])
+                if b >= 0 and (b, d) in arcs:
+                    ins[d] = arcs[(b, d)]
+        if fixed_out[c] != FREE:
+            outs = {int(fixed_out[c]): None}
+        else:
+            outs = {d: arcs[(c, d)] for d in range(8) if (c, d) in arcs}
+        if not ins or not outs:
+            continue
+        terms.append(dearest)
+        by_in: dict[int, list] = {d: [] for d in ins}
+        by_out: dict[int, list] = {d: [] for d in outs}
+        for di, xi in ins.items():
+            for do, xo in outs.items():
+                k = heading_change(di, do)
+                if k == 4 or credit[k] <= 0:
+                    continue
+                if xi is None or xo is None:
+                    x = xo if xi is None else xi
+                else:
+                    x = model.NewBoolVar("")
+                    by_in[di].append(x)
+                    by_out[do].append(x)
+                pairs.append((c, di, do, x))
+                terms.append(-int(credit[k]) * x)
+        for d, xs in by_in.items():
+            if xs:
+                model.Add(sum(xs) <= ins[d])
+        for d, xs in by_out.items():
+            if xs:
+                model.Add(sum(xs) <= outs[d])
+    return terms, pairs
+
+
+def add_turns(
+    model: cp_model.CpModel,
+    neighbours: np.ndarray,
+    arcs: dict[tuple[int, int], cp_model.IntVar],
+    fixed_in: np.ndarray,
+    fixed_out: np.ndarray,
+    turn_w: np.ndarray,
+) -> tuple[list, TurnLiterals]:
+    """The turn costs of a circuit model, in the form that solves it fastest.
+
+    Where every turn weighs the same (``turns``) that is
+    :func:`add_turn_credits`, otherwise :func:`add_passages`; the module
+    docstring gives the measurements. Returns the objective terms and the
+    literals (for :func:`hint_path`).
+    """
+    if len({int(w) for w in turn_w[1:4]}) == 1:
+        terms, items = add_turn_credits(model, neighbours, arcs, fixed_in, fixed_out, turn_w)
+        return terms, TurnLiterals("credits", items)
+    terms, items = add_passages(model, neighbours, arcs, fixed_in, fixed_out, turn_w)
+    return terms, TurnLiterals("passages", items)
+
+
+def circuit_with_turns(
     model: cp_model.CpModel,
     neighbours: np.ndarray,
     fixed_in: np.ndarray,
@@ -178,14 +304,14 @@ def circuit_with_passages(
     links: list[tuple[int, int]],
     turn_w: np.ndarray,
     move_w: np.ndarray,
-) -> tuple[dict[tuple[int, int], cp_model.IntVar], list, list[tuple[int, int, int, cp_model.IntVar]]]:
-    """Move literals in one ``AddCircuit``, with their passages (:func:`add_passages`).
+) -> tuple[dict[tuple[int, int], cp_model.IntVar], list, TurnLiterals]:
+    """Move literals in one ``AddCircuit``, with their turn costs (:func:`add_turns`).
 
     There is a move from every cell whose move out is :data:`FREE` to every
     neighbour whose move in is; each ``(exit, entry)`` of ``links`` is closed
     through a dummy node of its own, fixed on. Returns the move literals keyed
     ``(cell, direction)``, the weighted objective terms (moves and turns) and
-    the passages.
+    the turn literals.
     """
     m = len(neighbours)
     arcs: dict[tuple[int, int], cp_model.IntVar] = {}
@@ -208,16 +334,24 @@ def circuit_with_passages(
         circuit.append((int(exit_), m + j, one))
         circuit.append((m + j, int(entry), one))
     model.AddCircuit(circuit)
-    turns, passages = add_passages(model, neighbours, arcs, fixed_in, fixed_out, turn_w)
-    return arcs, terms + turns, passages
+    turns, literals = add_turns(model, neighbours, arcs, fixed_in, fixed_out, turn_w)
+    return arcs, terms + turns, literals
 
 
-def hint_path(model: cp_model.CpModel, neighbours: np.ndarray, arcs, passages, moves: set[tuple[int, int]]) -> None:
-    """Hint the moves ``(cell, direction)`` of a known path and the passages they make."""
+def hint_path(model: cp_model.CpModel, neighbours: np.ndarray, arcs, turns: TurnLiterals,
+              moves: set[tuple[int, int]]) -> None:
+    """Hint the moves ``(cell, direction)`` of a known path and the turn literals they set."""
     for key, x in arcs.items():
         model.AddHint(x, key in moves)
+    if turns.kind == "credits":
+        ins = {(int(neighbours[a, d]), d) for a, d in moves}  # (cell, heading in)
+        own = {x.Index() for x in arcs.values()}
+        for a, di, do, x in turns.items:
+            if x.Index() not in own:  # pairs next to a fixed move are move literals, hinted above
+                model.AddHint(x, (a, di) in ins and (a, do) in moves)
+        return
     ends = moves | {(int(neighbours[a, d]), (d + 4) % 8) for a, d in moves}
-    for a, d1, d2, x in passages:
+    for a, d1, d2, x in turns.items:
         model.AddHint(x, (a, d1) in ends and (d2 < 0 or (a, d2) in ends))
 
 
@@ -235,9 +369,27 @@ def build_model(problem: Problem) -> CoverageModel:
     fixed_out = np.full(n, FREE)
     fixed_in[start] = NO_HEADING
     fixed_out[end] = NO_HEADING
-    arcs, terms, passages = circuit_with_passages(m, nb, fixed_in, fixed_out, [(end, start)], turn_w, move_w)
+    arcs, terms, turns = circuit_with_turns(m, nb, fixed_in, fixed_out, [(end, start)], turn_w, move_w)
     m.Minimize(sum(terms))
-    return CoverageModel(model=m, arcs=arcs, objective_scale=SCALE, passages=passages)
+    return CoverageModel(model=m, arcs=arcs, objective_scale=SCALE, turns=turns)
+
+
+def configure(solver: cp_model.CpSolver, cm: CoverageModel, workers: int, core_search: bool = True) -> None:
+    """Set CP-SAT's portfolio for a coverage model.
+
+    On the credit form the objective is a sum of unit literals, and the
+    core-guided search proves it fastest when it has a core to itself, with
+    only CP-SAT's feasibility-jump local search beside it (two workers; the
+    module docstring gives the measurements). The passage form is proven by
+    the linear relaxation, so it gets ``workers`` workers of the default
+    portfolio.
+    """
+    if core_search and cm.turns.kind == "credits":
+        solver.parameters.num_workers = 2
+        solver.parameters.subsolvers.append("core")
+        solver.parameters.use_lns = False
+    else:
+        solver.parameters.num_workers = workers
 
 
 def read_path(problem: Problem, cm: CoverageModel, solver: cp_model.CpSolver) -> np.ndarray:
@@ -257,7 +409,7 @@ def add_hint(problem: Problem, cm: CoverageModel, path: np.ndarray) -> None:
     """Hint a known path to the solver."""
     codes = move_codes(problem.grid.cell_rc[path])
     on = set(zip(np.asarray(path[:-1]).tolist(), codes.tolist()))
-    hint_path(cm.model, problem.grid.neighbours, cm.arcs, cm.passages, on)
+    hint_path(cm.model, problem.grid.neighbours, cm.arcs, cm.turns, on)
 
 
 class _Progress(cp_model.CpSolverSolutionCallback):
@@ -319,7 +471,7 @@ def plan_exact(
             if e.proven:
                 raise
     solver = cp_model.CpSolver()
-    solver.parameters.num_workers = params.num_workers
+    configure(solver, cm, params.num_workers, params.core_search)
     solver.parameters.max_time_in_seconds = float(stop.time_limit or params.time_limit)
     solver.parameters.random_seed = int(rng.integers(0, 2**31 - 1))
     solver.parameters.log_search_progress = params.log
@@ -340,7 +492,7 @@ def plan_exact(
     if bound is not None:
         bound += offset
     if bound is not None and problem.cost.objective == "turns":
-        bound = float(math.ceil(bound - 1e-6))
+        bound = max(0.0, float(math.ceil(bound - 1e-6)))
     message = ""
     if not exact_objective:
         message = (

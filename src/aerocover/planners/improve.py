@@ -16,10 +16,10 @@ nothing outside changes cost.
 
 The window's objective is the surrogate of :class:`~aerocover.cost.CostModel`
 (:meth:`~aerocover.cost.CostModel.move_weights`,
-:meth:`~aerocover.cost.CostModel.turn_weights`) with one boolean per
-passage of a window cell (:func:`aerocover.planners.exact.add_passages`;
-a cell where the path enters or leaves the window passes it with its fixed
-heading on one side); a re-solved window replaces
+:meth:`~aerocover.cost.CostModel.turn_weights`), its turns in the form of
+the exact model (:func:`aerocover.planners.exact.add_turns`; a cell where
+the path enters or leaves the window has its fixed heading on that side);
+a re-solved window replaces
 the old one when it is no worse (sideways moves let the search drift off
 plateaus; the model itself forbids worse). Windows are rectangles of random
 aspect ratio, centred on turning cells two times in three; their size grows
@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,7 +47,7 @@ from ..problem import Problem
 from . import register
 from .base import Callback, History, Result, Stop, make_result
 from .construct import ConstructParams, construct_paths, restart_deadline, surrogate_cost
-from .exact import FREE, NO_HEADING, SCALE, circuit_with_passages, heading_change, hint_path
+from .exact import FREE, NO_HEADING, SCALE, circuit_with_turns, heading_change, hint_path
 
 
 
@@ -61,7 +62,11 @@ class LnsParams:
     window : int
         Initial side of the square window, in cells.
     min_window, max_window : int
-        Range the adaptive side stays in.
+        Range the adaptive side stays in. Many small windows beat fewer
+        large ones (measured under ``turns``, 30 s from the same two starts
+        on nl-arable-5m: 294 turns with sides up to 6, 7, 8 or 10 alike, 298
+        and 296 up to 12; 7 s on big-blocks-997: 154 up to 6 to 8, 155 up
+        to 10, 157 and 158 up to 12).
     window_time : float
         CP-SAT deterministic time (about seconds) a window should take,
         measured in deterministic time so that a seed gives the same windows
@@ -87,7 +92,7 @@ class LnsParams:
     time_limit: float = 30.0
     window: int = 5
     min_window: int = 4
-    max_window: int = 12
+    max_window: int = 8
     window_time: float = 0.12
     window_cap: float = 1.0
     num_workers: int = 1
@@ -157,7 +162,7 @@ def window_model(problem: Problem, path: np.ndarray, moves: np.ndarray, inside: 
     model = cp_model.CpModel()
     neighbours = np.where(nb[cells] >= 0, local[np.maximum(nb[cells], 0)], -1)
     links = [(exits[j], entries[(j + 1) % k]) for j in range(k)]
-    arcs, terms, passages = circuit_with_passages(model, neighbours, fixed_in, fixed_out, links, turn_w, move_w)
+    arcs, terms, turns = circuit_with_turns(model, neighbours, fixed_in, fixed_out, links, turn_w, move_w)
     # the current crossings cost this much in the model's units: ask for no worse
     current = 0
     for i in range(n - 1):
@@ -174,7 +179,7 @@ def window_model(problem: Problem, path: np.ndarray, moves: np.ndarray, inside: 
     # each, where hinting only the path's own arcs reaches 302 and 303
     inner = np.flatnonzero(flag[:-1] & flag[1:])
     on = set(zip(local[path[inner]].tolist(), moves[inner].tolist()))
-    hint_path(model, neighbours, arcs, passages, on | {(int(neighbours[a, d]), (d + 4) % 8) for a, d in on})
+    hint_path(model, neighbours, arcs, turns, on | {(int(neighbours[a, d]), (d + 4) % 8) for a, d in on})
     return _Window(model, cells, arcs, neighbours, list(zip(firsts.tolist(), lasts.tolist())), entries, exits)
 
 
@@ -214,11 +219,13 @@ def improve(
     target: float | None = None,
     max_windows: int | None = None,
     callback: Callback | None = None,
+    enough: Callable[[float], bool] | None = None,
 ) -> tuple[np.ndarray, dict]:
     """Improve ``path`` by window re-solves until ``deadline`` (``time.perf_counter``).
 
-    Stops early after ``max_windows`` windows or once the surrogate cost is
-    at most ``target``. Windows are solved with a deterministic time limit in
+    Stops early after ``max_windows`` windows, once the surrogate cost is
+    at most ``target``, or once ``enough`` (called with the best surrogate
+    cost before each window) says so. Windows are solved with a deterministic time limit in
     CP-SAT's interleaved search, so a seed and ``max_windows`` give the same
     path on any machine; under a wall-clock deadline the number of windows,
     and so the path, depends on the machine's speed.
@@ -242,6 +249,8 @@ def improve(
     seed_stream = rng.spawn(1)[0]
     while time.perf_counter() < deadline:
         if target is not None and best_cost <= target + 1e-9:
+            break
+        if enough is not None and enough(best_cost):
             break
         if max_windows is not None and stats["windows"] >= max_windows:
             break
