@@ -75,7 +75,12 @@ class ExactParams:
         says why three).
     core_search : bool
         On the credit form (``turns``), run CP-SAT's core-guided search
-        alone, with its local search beside it (:func:`configure`).
+        alone, with its local search beside it (:func:`configure`). It
+        proves far sooner, but where nothing is proven its incumbents are
+        worse than the default portfolio's (measured with 30 s:
+        blocks-150 50 turns and big-blocks-997 204, where the passage form
+        with three workers had 44 and 188; ``auto`` runs LNS beside it for
+        that reason).
     time_limit : float
         Seconds, used when the :class:`~aerocover.planners.Stop` has none.
     hint : bool
