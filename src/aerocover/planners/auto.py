@@ -123,10 +123,9 @@ class _CpSat:
         self.cm = build_model(problem)
         add_hint(problem, self.cm, hint)
         self.solver = cp_model.CpSolver()
-        configure(self.solver, self.cm, workers)
+        self.core = configure(self.solver, self.cm, workers)  # the core search, which may run beside LNS
         self.solver.parameters.max_time_in_seconds = float(limit)
         self.solver.parameters.random_seed = int(rng.integers(0, 2**31 - 1))
-        self.core = self.cm.turns.kind == "credits" and self.solver.parameters.use_lns is False
         self.bound = -math.inf  # best proven bound so far
         self.code = None
         self.error: BaseException | None = None
@@ -178,22 +177,18 @@ class _CpSat:
         """``(path, status name, bound, seconds)``; the bound in the objective's units (turns, or J with K2)."""
         from ortools.sat.python import cp_model
 
-        from .exact import read_path
+        from .exact import INFEASIBLE_REASON, objective_bound, read_path
 
         if self.error is not None:
             raise self.error
         code = self.code
         if code == cp_model.INFEASIBLE:
-            raise NoPathError("CP-SAT proved that no path visits every cell once between take-off and landing",
-                              proven=True)
+            raise NoPathError(INFEASIBLE_REASON, proven=True)
+        name, wall = self.solver.StatusName(code), self.solver.WallTime()
         if code not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-            return self.hint, self.solver.StatusName(code), None, self.solver.WallTime()
-        bound = self.solver.BestObjectiveBound() / self.cm.objective_scale
-        if self.problem.cost.objective == "weighted":
-            bound += self.problem.cost.k2
-        elif self.problem.cost.objective == "turns":
-            bound = max(0.0, float(math.ceil(bound - 1e-6)))
-        return read_path(self.problem, self.cm, self.solver), self.solver.StatusName(code), bound, self.solver.WallTime()
+            return self.hint, name, None, wall
+        path = read_path(self.problem, self.cm, self.solver)
+        return path, name, objective_bound(self.problem, self.cm, self.solver), wall
 
 
 @register("auto")

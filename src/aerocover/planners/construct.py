@@ -391,7 +391,7 @@ def _cp_sat_path(problem: Problem, deadline: float) -> np.ndarray | None:
     """Any coverage path by CP-SAT (small areas where the sweeps all failed)."""
     from ortools.sat.python import cp_model
 
-    from .exact import build_model, read_path
+    from .exact import INFEASIBLE_REASON, build_model, read_path
 
     cm = build_model(problem)
     cm.model.ClearObjective()
@@ -400,7 +400,7 @@ def _cp_sat_path(problem: Problem, deadline: float) -> np.ndarray | None:
     solver.parameters.max_time_in_seconds = max(1.0, min(30.0, deadline - time.perf_counter()))
     code = solver.Solve(cm.model)
     if code == cp_model.INFEASIBLE:
-        raise NoPathError("CP-SAT proved that no path visits every cell once between take-off and landing", proven=True)
+        raise NoPathError(INFEASIBLE_REASON, proven=True)
     if code not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
         return None
     return read_path(problem, cm, solver)

@@ -63,6 +63,9 @@ from .base import Callback, Result, Stop, make_result
 #: How many integer units one unit of objective is worth in the model.
 SCALE = 1000
 
+#: The reason given where CP-SAT proves the model infeasible.
+INFEASIBLE_REASON = "CP-SAT proved that no path visits every cell once between take-off and landing"
+
 
 @dataclass(frozen=True)
 class ExactParams:
@@ -379,7 +382,7 @@ def build_model(problem: Problem) -> CoverageModel:
     return CoverageModel(model=m, arcs=arcs, objective_scale=SCALE, turns=turns)
 
 
-def configure(solver: cp_model.CpSolver, cm: CoverageModel, workers: int, core_search: bool = True) -> None:
+def configure(solver: cp_model.CpSolver, cm: CoverageModel, workers: int, core_search: bool = True) -> bool:
     """Set CP-SAT's portfolio for a coverage model.
 
     On the credit form the objective is a sum of unit literals, and the
@@ -387,14 +390,28 @@ def configure(solver: cp_model.CpSolver, cm: CoverageModel, workers: int, core_s
     only CP-SAT's feasibility-jump local search beside it (two workers; the
     module docstring gives the measurements). The passage form is proven by
     the linear relaxation, so it gets ``workers`` workers of the default
-    portfolio.
+    portfolio. Returns whether the core search was chosen.
     """
     if core_search and cm.turns.kind == "credits":
         solver.parameters.num_workers = 2
         solver.parameters.subsolvers.append("core")
         solver.parameters.use_lns = False
-    else:
-        solver.parameters.num_workers = workers
+        return True
+    solver.parameters.num_workers = workers
+    return False
+
+
+def objective_bound(problem: Problem, cm: CoverageModel, solver: cp_model.CpSolver) -> float:
+    """CP-SAT's proven bound in the objective's units: whole turns (at least 0), or J with the paper's K2.
+
+    Under ``time`` it bounds the surrogate only.
+    """
+    bound = solver.BestObjectiveBound() / cm.objective_scale
+    if problem.cost.objective == "weighted":
+        return bound + problem.cost.k2  # the model leaves out the constant K2
+    if problem.cost.objective == "turns":
+        return max(0.0, float(math.ceil(bound - 1e-6)))
+    return bound
 
 
 def read_path(problem: Problem, cm: CoverageModel, solver: cp_model.CpSolver) -> np.ndarray:
@@ -485,7 +502,7 @@ def plan_exact(
     progress = _Progress(callback, cm.objective_scale, stop.target, offset)
     code = solver.Solve(cm.model, progress)
     if code == cp_model.INFEASIBLE:
-        raise NoPathError("CP-SAT proved that no path visits every cell once between take-off and landing", proven=True)
+        raise NoPathError(INFEASIBLE_REASON, proven=True)
     if code not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
         raise NoPathError(
             f"CP-SAT found no coverage path within {solver.parameters.max_time_in_seconds:g} s", proven=False
@@ -493,11 +510,7 @@ def plan_exact(
     path = read_path(problem, cm, solver)
     exact_objective = problem.cost.objective in ("turns", "weighted")
     status = "optimal" if code == cp_model.OPTIMAL and exact_objective else "feasible"
-    bound = solver.BestObjectiveBound() / cm.objective_scale if exact_objective else None
-    if bound is not None:
-        bound += offset
-    if bound is not None and problem.cost.objective == "turns":
-        bound = max(0.0, float(math.ceil(bound - 1e-6)))
+    bound = objective_bound(problem, cm, solver) if exact_objective else None
     message = ""
     if not exact_objective:
         message = (

@@ -174,8 +174,8 @@ def window_model(problem: Problem, path: np.ndarray, moves: np.ndarray, inside: 
     objective = sum(terms)
     model.Add(objective <= current)
     model.Minimize(objective)
-    # hint the current path, with both arcs of every edge it uses on: measured,
-    # 30 s of windows from two starts on nl-arable-5m then reach 296 turns
+    # hint the current path, with both arcs of every edge it uses on: measured
+    # on the passage form, 30 s of windows from two starts on nl-arable-5m reach 296 turns
     # each, where hinting only the path's own arcs reaches 302 and 303
     inner = np.flatnonzero(flag[:-1] & flag[1:])
     on = set(zip(local[path[inner]].tolist(), moves[inner].tolist()))
