@@ -12,6 +12,7 @@ import argparse
 import importlib
 import logging
 import os
+import re
 import sys
 
 from ..errors import AerocoverError, InputError, NoPathError
@@ -25,6 +26,50 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> None:  # type: ignore[override]
         raise InputError(message)
+
+
+#: Options whose value is a point, or take-off and landing points: ``LON,LAT[:LON,LAT]``.
+POINT_OPTIONS = ("--takeoff", "--landing", "--uav")
+
+# a value that starts like a number: "-0.29302,45.5185", "3.19,43.38", ".5,-12"
+_NUMBER_START = re.compile(r"^\s*[-+]?(\d|\.\d)")
+
+
+def join_point_values(argv: list[str]) -> list[str]:
+    """``argv`` with every point option's value attached as ``--option=VALUE``.
+
+    argparse takes a value that starts with ``-`` for an option, so a
+    take-off west of Greenwich or south of the equator, typed as people type
+    it (``--takeoff -0.29302,45.5185``), would be refused. A point typed with
+    a space after its comma (``--takeoff -0.29302, 45.5185``) reaches us as
+    two words; they are joined again.
+
+    >>> join_point_values(["plan", "f.geojson", "--takeoff", "-0.29302,", "45.5185", "--out", "m"])
+    ['plan', 'f.geojson', '--takeoff=-0.29302,45.5185', '--out', 'm']
+    """
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        word = argv[i]
+        i += 1
+        if word == "--":
+            out.extend(argv[i - 1:])
+            break
+        option, eq, value = word.partition("=")
+        if option not in POINT_OPTIONS:
+            out.append(word)
+            continue
+        if not eq:
+            if i == len(argv) or not _NUMBER_START.match(argv[i]):
+                out.append(word)  # no value, or not a number: argparse says what is wrong
+                continue
+            value = argv[i]
+            i += 1
+        while i < len(argv) and (value.rstrip().endswith((",", ":")) or argv[i].lstrip().startswith((",", ":"))):
+            value = value.rstrip() + argv[i].strip()
+            i += 1
+        out.append(f"{option}={value}")
+    return out
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -65,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``aerocover`` console script."""
     try:
         parser = build_parser()
-        args = parser.parse_args(argv)
+        args = parser.parse_args(join_point_values(sys.argv[1:] if argv is None else list(argv)))
         if not getattr(args, "command", None):
             parser.print_help(sys.stderr)
             return 2

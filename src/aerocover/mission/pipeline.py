@@ -185,16 +185,26 @@ def parse_point(value, what: str) -> tuple[float, float] | None:
             raise InputError(f"{what} must be two numbers LON,LAT, not {value!r}") from None
     lon, lat = float(value[0]), float(value[1])
     if not (math.isfinite(lon) and math.isfinite(lat) and -180 <= lon <= 180 and -90 <= lat <= 90):
-        raise InputError(f"{what} {lon}, {lat} is not a lon/lat in range")
+        hint = " (latitude and longitude swapped? the order is LON,LAT)" if abs(lat) > 90 and abs(lon) <= 90 else ""
+        raise InputError(f"{what} {lon}, {lat} is not a lon/lat in range{hint}")
     return lon, lat
 
 
 def check_near(field: Field, xy: np.ndarray, what: str, limit: float) -> None:
+    """Refuse a point (metres) farther than ``limit`` from the field, saying so when it was given LAT,LON."""
     d = float(field.outline.distance(Point(*xy)))
-    if d > limit:
+    if d <= limit:
+        return
+    lon, lat = (float(v) for v in field.projection.inverse(xy[0], xy[1]))
+    swapped = np.array([float(v) for v in field.projection.forward(lat, lon)]) if abs(lon) <= 90 else None
+    if swapped is not None and np.isfinite(swapped).all() and field.outline.distance(Point(*swapped)) <= limit:
         raise InputError(
-            f"{what} point is {d / 1000:.1f} km from the field, more than {limit / 1000:g} km (lat/lon swapped? the order is LON,LAT)"
+            f"{what} point {lon:.6f},{lat:.6f} is {d / 1000:.1f} km from the field, but {lat:.6f},{lon:.6f} is near it:"
+            " latitude and longitude given the wrong way round (the order is LON,LAT)"
         )
+    raise InputError(
+        f"{what} point is {d / 1000:.1f} km from the field, more than {limit / 1000:g} km (lat/lon swapped? the order is LON,LAT)"
+    )
 
 
 def default_point(field: Field) -> tuple[np.ndarray, str]:
