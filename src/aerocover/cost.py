@@ -100,6 +100,10 @@ class FlightModel:
         r = self.corner_keep(angle_deg)
         return (1.0 - r) ** 2 * self.speed / self.accel
 
+    def time(self, points_xy: np.ndarray) -> float:
+        """Seconds to fly through the waypoints ``points_xy`` (metres), at rest at both ends (:func:`flight_time`)."""
+        return flight_time(points_xy, self)
+
 
 def flight_time(points_xy: np.ndarray, model: FlightModel | None = None) -> float:
     """Seconds to fly through ``points_xy`` (metres), at rest at both ends.

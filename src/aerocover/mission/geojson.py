@@ -1,9 +1,11 @@
 """GeoJSON (RFC 7946) of a mission: field, cells, path and waypoints as features.
 
 Every feature has a ``role`` property (``field``, ``cell``, ``path``,
-``waypoint``, ``takeoff``, ``landing``); waypoints carry their flight-order
-``index``, ``cell``, ``row``, ``col`` (``null`` for a detour point around a
-no-fly hole), ``photo``, ``detour`` and ``altitude_m``, cells
+``waypoint``, ``photo``, ``takeoff``, ``landing``); waypoints carry their
+flight-order ``index``, ``cell``, ``row``, ``col`` (``null`` for a detour
+point around a no-fly hole), ``photo`` (the camera acts there),
+``trigger_step_m``, ``detour`` and ``altitude_m``; photos (one per
+photographed cell, where it is taken) their ``order`` and ``cell``; cells
 their ``cell``, ``row``, ``col`` and the ``order`` in which they are
 photographed. Coordinates are lon/lat with 8 decimals.
 """
@@ -42,7 +44,7 @@ def geojson_dict(plan: "FieldPlan") -> dict:
         }
     ]
     order = np.full(fg.n, -1, dtype=np.int64)
-    shots = mission.cells[mission.photo]
+    shots = plan.waypoints.shots
     order[shots] = np.arange(len(shots))
     cells_ll = field.projection.to_lonlat(shapely.GeometryCollection(list(fg.rectangles())))
     rc = fg.grid.cell_rc
@@ -58,16 +60,21 @@ def geojson_dict(plan: "FieldPlan") -> dict:
     path = [list(mission.takeoff)] + mission.lonlat.tolist() + [list(mission.landing)]
     feats.append({"type": "Feature", "properties": {"role": "path", "waypoints": len(mission.cells), "photos": mission.photos},
                   "geometry": {"type": "LineString", "coordinates": _round(path)}})
-    for k, ((lon, lat), cell, shot) in enumerate(zip(mission.lonlat.tolist(), mission.cells.tolist(), mission.photo.tolist())):
+    rows = zip(mission.lonlat.tolist(), mission.cells.tolist(), mission.photo.tolist(), mission.step_m.tolist())
+    for k, ((lon, lat), cell, shot, step) in enumerate(rows):
         feats.append(
             {
                 "type": "Feature",
                 "properties": {"role": "waypoint", "index": k + 1, "cell": cell if cell >= 0 else None,
                                "row": int(rc[cell, 0]) if cell >= 0 else None, "col": int(rc[cell, 1]) if cell >= 0 else None,
-                               "photo": bool(shot), "detour": cell < 0, "altitude_m": mission.altitude_m},
+                               "photo": bool(shot), "trigger_step_m": step or None, "detour": cell < 0,
+                               "altitude_m": mission.altitude_m},
                 "geometry": {"type": "Point", "coordinates": _round([lon, lat])},
             }
         )
+    for k, (cell, (lon, lat)) in enumerate(zip(shots.tolist(), mission.shots_lonlat.tolist())):
+        feats.append({"type": "Feature", "properties": {"role": "photo", "order": k, "cell": cell},
+                      "geometry": {"type": "Point", "coordinates": _round([lon, lat])}})
     for role, pt in (("takeoff", mission.takeoff), ("landing", mission.landing)):
         feats.append({"type": "Feature", "properties": {"role": role}, "geometry": {"type": "Point", "coordinates": _round(list(pt))}})
     return {"type": "FeatureCollection", "name": field.name, "features": feats}

@@ -67,18 +67,20 @@ def save_map(plan: "FieldPlan", path: str | Path, dpi: int = 120) -> None:
     ax.plot(full[:2, 0], full[:2, 1], color="#1565c0", lw=1.0, ls="--", label="take-off / landing leg")
     ax.plot(full[-2:, 0], full[-2:, 1], color="#1565c0", lw=1.0, ls="--")
     # one line per connected run of the walk: jumps between parts drawn dotted
-    step = np.hypot(*np.diff(pts, axis=0).T)
-    jump = np.flatnonzero((step > 1.5 * np.hypot(*fg.cell_size)) & (mission.cells[:-1] >= 0) & (mission.cells[1:] >= 0))
+    jump = np.flatnonzero(plan.waypoints.jump)
     runs = np.split(np.arange(len(pts)), jump + 1)
     for k, run in enumerate(runs):
         ax.plot(pts[run, 0], pts[run, 1], color="#1565c0", lw=1.4, label="flight path" if k == 0 else None)
     for a, b in zip(jump, jump + 1):
         ax.plot(pts[[a, b], 0], pts[[a, b], 1], color="#1565c0", lw=1.0, ls=":")
-    shot = mission.photo
-    ax.scatter(pts[shot, 0], pts[shot, 1], s=8, color="#0d47a1", zorder=3, label="photo waypoint")
-    transit = ~shot & (mission.cells >= 0)
-    if transit.any():
-        ax.scatter(pts[transit, 0], pts[transit, 1], s=22, marker="x", color="#ef6c00", zorder=4, label="transit (no photo)")
+    shots = plan.waypoints.shots_xy - c0
+    ax.scatter(shots[:, 0], shots[:, 1], s=8, color="#0d47a1", zorder=3, label="photo")
+    if plan.waypoints.style == "compact":
+        ax.scatter(pts[:, 0], pts[:, 1], s=18, facecolors="none", edgecolors="#1565c0", lw=0.6, zorder=3,
+                   label=f"waypoint ({len(pts)})")
+    if plan.route.transit:
+        over = fg.centres_m[plan.route.cells[~plan.route.photo]] - c0
+        ax.scatter(over[:, 0], over[:, 1], s=22, marker="x", color="#ef6c00", zorder=4, label="transit (no photo)")
     around = mission.cells < 0
     if around.any():
         ax.scatter(pts[around, 0], pts[around, 1], s=10, marker="s", color="#757575", zorder=4, label="detour around a hole")

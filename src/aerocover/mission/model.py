@@ -4,11 +4,18 @@ The items, in order (MAVLink common message set, ``MAV_CMD``):
 
 1. ``NAV_TAKEOFF`` (22) at the take-off point, climbing to the survey altitude;
 2. ``DO_CHANGE_SPEED`` (178): ground speed (param 1 = 1) of ``speed`` m/s;
-3. per cell visit, ``NAV_WAYPOINT`` (16) at the cell centre and survey
-   altitude, followed where the visit takes the cell's photo by
-   ``IMAGE_START_CAPTURE`` (2000; all cameras, interval 0, one image) or
-   ``DO_DIGICAM_CONTROL`` (203; shoot = 1); transit visits and detour points
-   around no-fly holes take none;
+3. per waypoint (:mod:`.waypoints`), ``NAV_WAYPOINT`` (16) at survey
+   altitude, followed by the camera's action there:
+
+   - ``compact`` missions: ``DO_SET_CAM_TRIGG_DIST`` (206) with the run's
+     step and an immediate shot (param 3 = 1) where a run of photos
+     starts, ``DO_SET_CAM_TRIGG_DIST(0, 0, 1)`` (stop, one shot now) where
+     one ends or a lone photo is taken;
+   - ``per-cell`` missions: ``IMAGE_START_CAPTURE`` (2000; all cameras,
+     interval 0, one image) or ``DO_DIGICAM_CONTROL`` (203; shoot = 1) at
+     every photographed cell;
+
+   transit waypoints and detour points around no-fly holes take none;
 4. ``NAV_WAYPOINT`` above the landing point, then ``NAV_LAND`` (21) there.
 
 Positions are in ``MAV_FRAME_GLOBAL_RELATIVE_ALT`` (3), altitudes above
@@ -23,11 +30,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .waypoints import NONE, RUN_START, STYLES
+
 NAV_WAYPOINT = 16
 NAV_LAND = 21
 NAV_TAKEOFF = 22
 DO_CHANGE_SPEED = 178
 DO_DIGICAM_CONTROL = 203
+DO_SET_CAM_TRIGG_DIST = 206
 IMAGE_START_CAPTURE = 2000
 
 FRAME_MISSION = 2
@@ -60,7 +70,7 @@ class Item:
 
 @dataclass(frozen=True, eq=False)
 class Mission:
-    """What the vehicle flies: take-off, one waypoint per cell visit, landing.
+    """What the vehicle flies: take-off, the waypoints with the camera's actions, landing.
 
     Attributes
     ----------
@@ -69,12 +79,18 @@ class Mission:
         Survey altitude above the take-off point.
     speed_m_s : float
     lonlat : (k, 2) array
-        Lon/lat of each cell visit in flight order.
+        Lon/lat of each waypoint in flight order.
     cells : (k,) int array
-        Cell index of each visit; -1 for a detour point around a no-fly hole.
-    photo : (k,) bool array
-        Whether the visit triggers the camera.
+        Cell at each waypoint; -1 for a detour point around a no-fly hole.
+    action : (k,) int array
+        The camera's action at each waypoint (:mod:`.waypoints`).
+    step_m : (k,) float array
+        Distance between photos of the run that starts at a waypoint.
+    shots_lonlat : (m, 2) array
+        Where each photo is taken, in order.
     trigger : {"image", "digicam"}
+        The camera command of ``per-cell`` missions.
+    style : {"compact", "per-cell"}
     """
 
     name: str
@@ -84,18 +100,43 @@ class Mission:
     speed_m_s: float
     lonlat: np.ndarray
     cells: np.ndarray
-    photo: np.ndarray
+    action: np.ndarray
+    step_m: np.ndarray
+    shots_lonlat: np.ndarray
     trigger: str = "image"
+    style: str = "compact"
 
     def __post_init__(self) -> None:
-        if self.trigger not in TRIGGERS:
-            from ..errors import InputError
+        from ..errors import InputError
 
+        if self.trigger not in TRIGGERS:
             raise InputError(f"camera trigger must be one of {', '.join(TRIGGERS)}, not {self.trigger!r}")
+        if self.style not in STYLES:
+            raise InputError(f"waypoint style must be one of {', '.join(STYLES)}, not {self.style!r}")
+
+    @property
+    def photo(self) -> np.ndarray:
+        """Whether the camera acts (takes a photo) at each waypoint."""
+        return self.action != NONE
 
     @property
     def photos(self) -> int:
-        return int(self.photo.sum())
+        return len(self.shots_lonlat)
+
+    @property
+    def item_count(self) -> int:
+        """Mission items the autopilot stores: :meth:`items` and the home position (item 0)."""
+        return len(self.items()) + 1
+
+    def _camera(self, action: int, step: float, cell: int, k: int) -> Item | None:
+        if action == NONE:
+            return None
+        if self.style == "compact":
+            params = (float(step) if action == RUN_START else 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0)
+            return Item(DO_SET_CAM_TRIGG_DIST, FRAME_MISSION, params, "trigger", cell, k)
+        if self.trigger == "image":
+            return Item(IMAGE_START_CAPTURE, FRAME_MISSION, (0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0), "trigger", cell, k)
+        return Item(DO_DIGICAM_CONTROL, FRAME_MISSION, (0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0), "trigger", cell, k)
 
     def items(self) -> list[Item]:
         """The mission items in flight order."""
@@ -104,18 +145,13 @@ class Mission:
             Item(NAV_TAKEOFF, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, NAN, self.takeoff[1], self.takeoff[0], alt), "takeoff"),
             Item(DO_CHANGE_SPEED, FRAME_MISSION, (1.0, float(self.speed_m_s), -1.0, 0.0, 0.0, 0.0, 0.0), "speed"),
         ]
-        for k, ((lon, lat), cell, shot) in enumerate(zip(self.lonlat.tolist(), self.cells.tolist(), self.photo.tolist())):
-            out.append(
-                Item(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, NAN, lat, lon, alt),
-                     "photo" if shot else ("transit" if cell >= 0 else "detour"), cell, k)
-            )
-            if shot:
-                if self.trigger == "image":
-                    params = (0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0)
-                    out.append(Item(IMAGE_START_CAPTURE, FRAME_MISSION, params, "trigger", cell, k))
-                else:
-                    params = (0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0)
-                    out.append(Item(DO_DIGICAM_CONTROL, FRAME_MISSION, params, "trigger", cell, k))
+        rows = zip(self.lonlat.tolist(), self.cells.tolist(), self.action.tolist(), self.step_m.tolist())
+        for k, ((lon, lat), cell, action, step) in enumerate(rows):
+            kind = "photo" if action != NONE else ("transit" if cell >= 0 else "detour")
+            out.append(Item(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, NAN, lat, lon, alt), kind, cell, k))
+            camera = self._camera(action, step, cell, k)
+            if camera is not None:
+                out.append(camera)
         lon, lat = self.landing
         out.append(Item(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, NAN, lat, lon, alt), "approach"))
         out.append(Item(NAV_LAND, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, NAN, lat, lon, 0.0), "land"))

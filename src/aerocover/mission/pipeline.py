@@ -36,7 +36,7 @@ import shapely
 from shapely.geometry import Point
 
 from ..camera import Camera, Survey, camera_from_arg, check_altitude, survey
-from ..cost import CostModel, FlightModel, flight_time
+from ..cost import CostModel, FlightModel
 from ..errors import InputError
 from ..field import Field, read_field
 from ..field.gridding import AngleChoice, Coverage, FieldGrid, auto_angle, coverage, grid_field
@@ -45,6 +45,8 @@ from ..planners import Stop
 from .detour import add_detours
 from .model import TRIGGERS, Mission
 from .route import Route, plan_route
+from .waypoints import Waypoints, check_style
+from .waypoints import build as build_waypoints
 
 #: Farthest a take-off or landing point may be from the field, metres.
 MAX_POINT_DISTANCE_M = 3000.0
@@ -78,7 +80,7 @@ class FieldPlan:
     cost: CostModel
     takeoff_m: np.ndarray
     landing_m: np.ndarray
-    waypoints_m: np.ndarray
+    waypoints: Waypoints
     takeoff_note: str
     seed: int
     runtime: float
@@ -86,13 +88,18 @@ class FieldPlan:
     warnings: tuple[str, ...] = ()
 
     @property
+    def waypoints_m(self) -> np.ndarray:
+        """The mission's waypoints in UTM metres, take-off and landing excluded."""
+        return self.waypoints.xy
+
+    @property
     def mission_points_m(self) -> np.ndarray:
-        """The flown polyline in UTM metres: take-off, waypoints (cell visits and detours), landing."""
-        return np.vstack([self.takeoff_m, self.waypoints_m, self.landing_m])
+        """The flown polyline in UTM metres: take-off, the waypoints, landing."""
+        return np.vstack([self.takeoff_m, self.waypoints.xy, self.landing_m])
 
     def mission_time_s(self) -> float:
         """Estimated horizontal flight time from take-off point to landing point (climb and descent not counted)."""
-        return flight_time(self.mission_points_m, self.cost.flight)
+        return self.cost.flight.time(self.mission_points_m)
 
     def mission_length_m(self) -> float:
         p = self.mission_points_m
@@ -136,10 +143,11 @@ class FieldPlan:
                 "end_rc": rc[r.end].tolist(),
                 "end_choice": r.end_note,
                 "takeoff_landing": self.takeoff_note,
-                "waypoints": int(len(self.mission.cells)),
-                "photos": r.photos,
+                "waypoints": len(self.waypoints),
+                "waypoint_style": self.waypoints.style,
+                "photos": self.mission.photos,
                 "transit_cells": r.transit,
-                "detour_waypoints": int((self.mission.cells < 0).sum()),
+                "detour_waypoints": self.waypoints.detours,
                 "transit_reason": r.transit_reason,
                 "methods": r.extra.get("methods", []),
                 "parts": r.extra.get("parts", 1),
@@ -158,7 +166,7 @@ class FieldPlan:
                 "trigger": self.mission.trigger,
                 "length_m": self.mission_length_m(),
                 "flight_time_s": self.mission_time_s(),
-                "items": len(self.mission.items()),
+                "items": self.mission.item_count,
             },
             "planner": {
                 "name": r.planner,
@@ -389,6 +397,7 @@ def make_field_plan(
     started: float,
     options: dict,
     name: str | None = None,
+    style: str = "per-cell",
 ) -> FieldPlan:
     """The :class:`FieldPlan` of a route over ``fg``: detours round holes, the mission, coverage, warnings.
 
@@ -406,12 +415,15 @@ def make_field_plan(
     inner = slice(1, len(flown) - 1)
     visit = source[inner] - 1  # index into route.cells, or -2 for a detour point
     is_visit = visit >= 0
-    wp_m = flown[inner]
-    wp_cells = np.where(is_visit, route.cells[np.maximum(visit, 0)], -1)
-    wp_photo = is_visit & route.photo[np.maximum(visit, 0)]
-    lon, lat = proj.inverse(wp_m[:, 0], wp_m[:, 1])
+    visit_cells = np.where(is_visit, route.cells[np.maximum(visit, 0)], -1)
+    visit_photo = is_visit & route.photo[np.maximum(visit, 0)]
+    a, b = visit_cells[:-1], visit_cells[1:]
+    jump = (a >= 0) & (b >= 0) & ~(fg.grid.neighbours[np.maximum(a, 0)] == b[:, None]).any(axis=1)
+    wps = build_waypoints(flown[inner], visit_cells, visit_photo, jump, style)
+    lon, lat = proj.inverse(wps.xy[:, 0], wps.xy[:, 1])
     wp_ll = np.column_stack((lon, lat))
-    wp_ll[is_visit] = fg.lonlat[wp_cells[is_visit]]  # cell centres exactly as gridded
+    on_cell = wps.cells >= 0
+    wp_ll[on_cell] = fg.lonlat[wps.cells[on_cell]]  # cell centres exactly as gridded
     mission = Mission(
         name=name or fld.name,
         takeoff=tk_ll if tk is None else tk,
@@ -419,9 +431,12 @@ def make_field_plan(
         altitude_m=surv.altitude_m,
         speed_m_s=speed,
         lonlat=wp_ll,
-        cells=wp_cells,
-        photo=wp_photo,
+        cells=wps.cells,
+        action=wps.action,
+        step_m=wps.step_m,
+        shots_lonlat=fg.lonlat[wps.shots],
         trigger=trigger,
+        style=style,
     )
     cov = coverage(fg, fld.utm, surv.footprint_along_m, surv.footprint_across_m)
     warnings = []
@@ -443,7 +458,7 @@ def make_field_plan(
         cost=cost,
         takeoff_m=tk_m,
         landing_m=ld_m,
-        waypoints_m=wp_m,
+        waypoints=wps,
         takeoff_note=note,
         seed=seed,
         runtime=time.perf_counter() - started,
