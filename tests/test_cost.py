@@ -31,10 +31,19 @@ def test_length_counts_diagonals_as_sqrt_two():
 
 
 def test_straight_flight_is_a_trapezoid():
-    # 5 s to reach 5 m/s over 12.5 m, the same to stop, 75 m cruise in 15 s
-    assert flight_time(np.array([[0.0, 0.0], [100.0, 0.0]])) == pytest.approx(25.0)
+    # the point-mass model: 5 s to reach 5 m/s over 12.5 m, the same to stop, 75 m cruise in 15 s
+    model = FlightModel()
+    assert flight_time(np.array([[0.0, 0.0], [100.0, 0.0]]), model) == pytest.approx(25.0)
     # too short to reach cruise: a triangle, v_peak = sqrt(a * L)
-    assert flight_time(np.array([[0.0, 0.0], [4.0, 0.0]])) == pytest.approx(2 * 2.0)
+    assert flight_time(np.array([[0.0, 0.0], [4.0, 0.0]]), model) == pytest.approx(2 * 2.0)
+
+
+def test_compact_and_per_cell_timing_of_one_line():
+    # ten 15 m cells on a line: one leg when compact, ten legs per cell (ArduPilot SITL: 36.0 s and 46.5 s)
+    line = np.column_stack((np.arange(11) * 15.0, np.zeros(11)))
+    assert flight_time(line) == pytest.approx(36.0, abs=0.5)
+    assert flight_time(line, waypoints="per-cell") == pytest.approx(46.5, abs=0.5)
+    assert flight_time(line, FlightModel(), "per-cell") == pytest.approx(flight_time(line, FlightModel()))
 
 
 @pytest.mark.parametrize("angle, keep", [(45, 0.74), (90, 0.496), (135, 0.0)])
@@ -56,8 +65,13 @@ def test_time_objective_prefers_fewer_stops():
 
 
 def test_surrogate_weights_match_the_documented_losses():
-    w = CostModel(objective="time").turn_weights()
+    w = CostModel(objective="time", flight=FlightModel()).turn_weights()
     assert w[1:4] == pytest.approx([0.338, 1.27008, 5.0], rel=1e-3)
+    # ArduPilot: the corner between long legs and the speed cap of a one-cell leg (10 m cells)
+    auto = CostModel(objective="time").flight
+    w = CostModel(objective="time").turn_weights()
+    assert w == pytest.approx(auto.corner_cost(np.array([0.0, 45, 90, 135, 180])) + np.array([0] + [auto.waypoint_cost(10.0)] * 4))
+    assert 0 < w[1] < w[2] < w[3] < w[4]
     assert CostModel(objective="turns").turn_weights().tolist() == [0, 1, 1, 1, 1]
 
 

@@ -90,8 +90,9 @@ def test_edge_bearings_longest_first():
 
 
 def test_auto_angle_follows_a_long_thin_field():
-    # a 600 m x 60 m strip at bearing 35: flying along it is far quicker
-    poly = shapely.affinity.rotate(box(0, 0, 600, 60), 90 - 35, origin=(0, 0))
+    # a 600 m x 50 m strip at bearing 35: two lines along it, against 23 short ones across
+    # (at 60 m wide three lines along it take longer than 23 across: corners cost ArduPilot little)
+    poly = shapely.affinity.rotate(box(0, 0, 600, 50), 90 - 35, origin=(0, 0))
     choice = auto_angle(poly, (15.0, 27.0))
     assert choice.angle_deg == pytest.approx(35.0, abs=0.01)
     times = {round(a, 3): t for a, t, _ in choice.tried}

@@ -92,9 +92,14 @@ def test_waypoints_read_back_with_pymavlink(fleet_plan, tmp_path):
     for k, p in enumerate(fleet_plan.plans):
         loader = mavwp.MAVWPLoader()
         count = loader.load(str(tmp_path / f"uav{k + 1}" / "mission.waypoints"))
-        lats = [loader.wp(i).x for i in range(count)]
-        visits = p.mission.lonlat
-        assert any(abs(lat - visits[0, 1]) < 1e-7 for lat in lats)
+        rows = [loader.wp(i) for i in range(count)]
+        wps = np.array([(w.y, w.x) for w in rows[1:] if w.command == 16])[:-1]  # less the approach above landing
+        assert wps == pytest.approx(p.mission.lonlat, abs=1e-7)
+        on_cells = p.mission.cells >= 0
+        assert wps[on_cells] == pytest.approx(p.grid.lonlat[p.mission.cells[on_cells]], abs=1e-7)
+        camera = [w for w in rows if w.command == 206]
+        assert len(camera) == int(p.mission.photo.sum()) and all(w.param3 == 1 for w in camera)
+        assert (rows[0].x, rows[0].y) == pytest.approx((p.mission.takeoff[1], p.mission.takeoff[0]), abs=1e-7)
 
 
 def test_endurance_from_a_fleet_file_gives_sorties(tmp_path):

@@ -11,7 +11,7 @@ from aerocover.field import from_geometry, read_field
 from aerocover.field.projection import utm_for
 from aerocover.mission import plan_field, write_outputs
 
-from fieldplan_support import SHARED_FIELDS, planner
+from fieldplan_support import SHARED_FIELDS, camera_replay, planner
 
 FIELDS = sorted(SHARED_FIELDS.glob("*.geojson")) if SHARED_FIELDS.is_dir() else []
 TARGET_CELLS = 30
@@ -70,14 +70,20 @@ def test_dead_end_spikes_fly_with_transit(tmp_path):
     assert r.transit >= 1
     assert "dead-end" in r.transit_reason
     s = plan.summary()
-    assert s["route"]["transit_cells"] == r.transit and s["route"]["waypoints"] == plan.grid.n + r.transit
+    assert s["route"]["transit_cells"] == r.transit and s["route"]["waypoints"] == len(plan.waypoints)
+    assert len(plan.waypoints) < plan.grid.n + r.transit  # compact: waypoints only where the heading changes
     write_outputs(plan, tmp_path, "plan,waypoints")
     from pymavlink import mavwp
 
     loader = mavwp.MAVWPLoader()
     loader.load(str(tmp_path / "mission.waypoints"))
     cmds = [loader.wp(i).command for i in range(loader.count())]
-    assert cmds.count(2000) == plan.grid.n and cmds.count(16) == 1 + len(r.cells) + 1
+    assert cmds.count(16) == 1 + len(plan.waypoints) + 1
+    _, shots = camera_replay(loader)  # one photo on each cell centre, none on a transit pass
+    x, y = plan.field.projection.forward(shots[:, 0], shots[:, 1])
+    d = np.hypot(x[:, None] - plan.grid.centres_m[:, 0], y[:, None] - plan.grid.centres_m[:, 1])
+    assert len(shots) == plan.grid.n and d.min(axis=1).max() < 0.5
+    assert sorted(d.argmin(axis=1).tolist()) == list(range(plan.grid.n))
 
 
 def test_field_in_two_parts():

@@ -10,9 +10,16 @@ import shapely
 from shapely.geometry import shape
 
 from aerocover.mission import plan_field, write_outputs
-from aerocover.mission.model import DO_DIGICAM_CONTROL, IMAGE_START_CAPTURE, NAV_LAND, NAV_TAKEOFF, NAV_WAYPOINT
+from aerocover.mission.model import (
+    DO_DIGICAM_CONTROL,
+    DO_SET_CAM_TRIGG_DIST,
+    IMAGE_START_CAPTURE,
+    NAV_LAND,
+    NAV_TAKEOFF,
+    NAV_WAYPOINT,
+)
 
-from fieldplan_support import HOLES
+from fieldplan_support import HOLES, camera_replay
 
 TAKEOFF = (23.80505, 58.84381)  # 60 m south-west of the field
 
@@ -21,6 +28,15 @@ TAKEOFF = (23.80505, 58.84381)  # 60 m south-west of the field
 def planned(tmp_path_factory):
     out = tmp_path_factory.mktemp("mission")
     # wavefront: deterministic whatever the machine's load, so every run checks the same mission (with detours)
+    plan = plan_field(HOLES, camera="phantom4rtk", altitude_m=80, planner="wavefront", time_limit=5, takeoff=TAKEOFF,
+                      waypoints="per-cell")
+    write_outputs(plan, out, geofence=True)
+    return plan, out
+
+
+@pytest.fixture(scope="module")
+def compacted(tmp_path_factory):
+    out = tmp_path_factory.mktemp("compact")
     plan = plan_field(HOLES, camera="phantom4rtk", altitude_m=80, planner="wavefront", time_limit=5, takeoff=TAKEOFF)
     write_outputs(plan, out, geofence=True)
     return plan, out
@@ -220,3 +236,63 @@ def test_digicam_trigger_and_format_subset(planned, tmp_path):
     assert all(it["params"][4] == 1 for it in items if it["command"] == DO_DIGICAM_CONTROL)
     data = _mavsdk_import(tmp_path / "mission.plan")
     assert [i.command for i in data.mission_items] == cmds
+
+
+# ----------------------------------------------------------------------------
+# compact missions: the photos an autopilot takes, from the items read back
+
+
+def test_compact_and_per_cell_photograph_the_same_places(planned, compacted):
+    from pymavlink import mavwp
+    import pyproj
+
+    geod = pyproj.Geod(ellps="WGS84")
+    got = {}
+    for name, (plan, out) in (("per-cell", planned), ("compact", compacted)):
+        loader = mavwp.MAVWPLoader()
+        loader.load(str(out / "mission.waypoints"))
+        got[name] = camera_replay(loader)
+    (wp_cell, shots_cell), (wp_compact, shots_compact) = got["per-cell"], got["compact"]
+    assert len(shots_cell) == len(shots_compact) == planned[0].grid.n
+    _, _, d = geod.inv(shots_cell[:, 0], shots_cell[:, 1], shots_compact[:, 0], shots_compact[:, 1])
+    assert d.max() <= 0.5
+    # the photos fall on the cell centres, each cell once
+    centres = planned[0].grid.lonlat
+    _, _, near = geod.inv(*np.repeat(shots_compact[:, None], len(centres), 1).reshape(-1, 2).T,
+                          *np.tile(centres, (len(shots_compact), 1)).T)
+    near = near.reshape(len(shots_compact), len(centres))
+    assert near.min(axis=1).max() <= 0.5
+    assert sorted(near.argmin(axis=1).tolist()) == list(range(len(centres)))
+    # every compact waypoint is a per-cell one (or its detour point), fewer of them
+    assert len(wp_compact) < len(wp_cell)
+    for lon, lat in wp_compact:
+        _, _, dd = geod.inv(np.full(len(wp_cell), lon), np.full(len(wp_cell), lat), wp_cell[:, 0], wp_cell[:, 1])
+        assert dd.min() < 1e-3
+
+
+def test_compact_plan_imported_by_mavsdk(compacted):
+    plan, out = compacted
+    data = _mavsdk_import(out / "mission.plan")
+    cmds = [i.command for i in data.mission_items]
+    assert IMAGE_START_CAPTURE not in cmds and DO_SET_CAM_TRIGG_DIST in cmds
+    n_wp = cmds.count(NAV_WAYPOINT) - 1  # less the approach above the landing point
+    assert n_wp == len(plan.waypoints) < len(plan.route.cells)
+    steps = [i.param1 for i in data.mission_items if i.command == DO_SET_CAM_TRIGG_DIST and i.param1 > 0]
+    dx, dy = plan.grid.cell_size
+    assert all(min(abs(s - dx), abs(s - dy), abs(s - math.hypot(dx, dy))) < 0.02 for s in steps)
+    assert len(cmds) + 1 == plan.mission.item_count == plan.summary()["mission"]["items"]
+    assert hole_crossings_of(plan) == 0
+
+
+def hole_crossings_of(plan) -> int:
+    from aerocover.mission.pipeline import hole_crossings
+
+    return hole_crossings(plan.mission_points_m, plan.field.holes)
+
+
+def test_max_items_refuses_with_one_line(tmp_path):
+    from aerocover.errors import InputError
+
+    with pytest.raises(InputError, match=r"mission items, more than --max-items 20 .*per-cell waypoints take two items"):
+        plan_field(HOLES, camera="phantom4rtk", altitude_m=80, planner="wavefront", takeoff=TAKEOFF,
+                   waypoints="per-cell", max_items=20)

@@ -18,28 +18,42 @@ Objectives
     Estimated flight time in seconds of a multirotor through the cell
     centres, from :func:`flight_time`.
 
-Flight-time model
------------------
-The path is cut into straight legs at every heading change. The vehicle
-starts and ends at rest, accelerates and brakes at a constant ``accel`` and
-never exceeds ``speed``. At a corner with heading change ``theta`` it keeps
-at most ``r(theta) * speed``; ``r`` is interpolated linearly in the table of
-:attr:`FlightModel.keep`, by default the IRIS+ measurements of Di Franco and
-Buttazzo (ICARSC 2015; J. Intell. Robot. Syst. 83, 2016): 100 % straight on,
-74 % through 45 degrees, 49.6 % through 90, 4 % through 120 and a full stop
-from 135 on. A forward and a backward pass cap each corner speed by what the
-legs around it allow (``v_out**2 <= v_in**2 + 2 * accel * L``); each leg is
-then flown with a trapezoidal (or, when short, triangular) speed profile:
+Flight-time models
+------------------
+A flight model times the waypoints a mission flies, at rest at both ends:
+``model.time(points_xy)``. Two are built in (:data:`FLIGHT_MODELS`):
 
-    v_peak = min(speed, sqrt(accel * L + (v_in**2 + v_out**2) / 2))
-    t_leg  = (2 * v_peak - v_in - v_out) / accel
-             + (L - (2 * v_peak**2 - v_in**2 - v_out**2) / (2 * accel)) / v_peak
+``arducopter`` (:class:`aerocover.flight.AutopilotModel`, the default)
+    ArduPilot Copter's waypoint navigation (S-curves, corner blending
+    within WPNAV_RADIUS), fitted to flights of the autopilot in the loop:
+    within 0.84 s of every controlled shape at 3, 5 and 8 m/s and 0.6 % of
+    every field mission measured. Every waypoint counts: closely spaced
+    waypoints cap the speed, and a corner between long legs costs 0 s at
+    45 degrees, 0.4 s at 90, 1.0 s at 135 and 1.5 s at 180.
+``point-mass`` (:class:`FlightModel`)
+    The earlier model: straight legs at constant acceleration, a share of
+    cruise speed kept through each corner, from the IRIS+ measurements of
+    Di Franco and Buttazzo (ICARSC 2015; J. Intell. Robot. Syst. 83, 2016):
+    100 % straight on, 74 % through 45 degrees, 49.6 % through 90, 4 %
+    through 120 and a full stop from 135 on. A forward and a backward pass
+    cap each corner speed by what the legs around it allow
+    (``v_out**2 <= v_in**2 + 2 * accel * L``); each leg is then flown with a
+    trapezoidal (or, when short, triangular) speed profile:
 
-On long legs a corner that keeps a share ``r`` of cruise speed costs
-``(1 - r)**2 * speed / accel`` seconds more than flying straight through:
-0.34 s at 45 degrees, 1.27 s at 90 and 5.0 s at 135 with the defaults. That
-per-corner loss plus ``length / speed`` is the linear surrogate planners use
-internally (:meth:`CostModel.move_weights`, :meth:`CostModel.turn_weights`).
+        v_peak = min(speed, sqrt(accel * L + (v_in**2 + v_out**2) / 2))
+        t_leg  = (2 * v_peak - v_in - v_out) / accel
+                 + (L - (2 * v_peak**2 - v_in**2 - v_out**2) / (2 * accel)) / v_peak
+
+    On long legs a corner that keeps a share ``r`` costs
+    ``(1 - r)**2 * speed / accel``: 0.34 s, 1.27 s and 5.0 s. It merges
+    collinear waypoints, so waypoint count is invisible to it, and flown by
+    the autopilot it is 6 to 21 % optimistic on per-cell missions.
+
+A path over cells is timed as the mission flies it (:attr:`CostModel.waypoints`):
+``compact`` with a waypoint only where the heading changes, ``per-cell``
+with one at every cell. Planners optimise a linear surrogate per move and
+per turn (:meth:`CostModel.move_weights`, :meth:`CostModel.turn_weights`),
+taken from the model (``turn_weights(cell_size)`` of each).
 """
 
 from __future__ import annotations
@@ -50,6 +64,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import InputError
+from .flight import AutopilotModel
 from .grid import move_codes, turn_steps
 
 OBJECTIVES = ("turns", "weighted", "time")
@@ -79,6 +94,8 @@ class FlightModel:
     accel: float = 1.0
     keep: tuple[tuple[float, float], ...] = _IRIS_KEEP
 
+    name = "point-mass"
+
     def __post_init__(self) -> None:
         if not (self.speed > 0 and math.isfinite(self.speed)):
             raise InputError(f"speed must be a positive number of m/s, not {self.speed!r}")
@@ -101,22 +118,70 @@ class FlightModel:
         return (1.0 - r) ** 2 * self.speed / self.accel
 
     def time(self, points_xy: np.ndarray) -> float:
-        """Seconds to fly through the waypoints ``points_xy`` (metres), at rest at both ends (:func:`flight_time`)."""
-        return flight_time(points_xy, self)
+        """Seconds to fly through the waypoints ``points_xy`` (metres), at rest at both ends.
+
+        Repeated points are ignored and collinear points do not slow the vehicle.
+
+        >>> FlightModel().time(np.array([[0.0, 0.0], [100.0, 0.0]]))  # 5 s up, 15 s cruise, 5 s down
+        25.0
+        """
+        return _point_mass_time(points_xy, self)
+
+    def turn_weights(self, cell_size: tuple[float, float]) -> np.ndarray:
+        """Surrogate seconds of a heading change of 0, 45, 90, 135 and 180 degrees: the loss on long legs."""
+        return self.corner_loss(np.array([0.0, 45.0, 90.0, 135.0, 180.0]))
+
+    def waypoint_cost(self, spacing_m) -> np.ndarray | float:
+        """Seconds an inner collinear waypoint costs: none, this model merges them."""
+        return np.zeros_like(np.asarray(spacing_m, dtype=float)) + 0.0
 
 
-def flight_time(points_xy: np.ndarray, model: FlightModel | None = None) -> float:
+#: The flight models by name; the first is the default.
+FLIGHT_MODELS = {"arducopter": AutopilotModel, "point-mass": FlightModel}
+
+
+def make_flight(name: str = "arducopter", speed: float = 5.0, accel: float | None = None):
+    """A flight model by name, at ``speed`` m/s, with ``accel`` m/s^2 (default: the model's own)."""
+    if name not in FLIGHT_MODELS:
+        raise InputError(f"flight model must be one of {', '.join(FLIGHT_MODELS)}, not {name!r}")
+    kw = {"speed": float(speed)}
+    if accel is not None:
+        kw["accel"] = float(accel)
+    return FLIGHT_MODELS[name](**kw)
+
+
+def compact_polyline(points_xy: np.ndarray) -> np.ndarray:
+    """``points_xy`` without repeated points and without the inner points where the heading does not change."""
+    p = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+    if len(p) > 1:
+        p = p[np.concatenate(([True], np.hypot(*np.diff(p, axis=0).T) > 1e-9))]
+    if len(p) < 3:
+        return p
+    a, b = p[1:-1] - p[:-2], p[2:] - p[1:-1]
+    cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    dot = (a * b).sum(axis=1)
+    straight = (np.abs(cross) <= 1e-6 * np.hypot(*a.T) * np.hypot(*b.T)) & (dot > 0)
+    return p[np.concatenate(([True], ~straight, [True]))]
+
+
+def flight_time(points_xy: np.ndarray, model=None, waypoints: str = "compact") -> float:
     """Seconds to fly through ``points_xy`` (metres), at rest at both ends.
 
-    See the module docstring for the model. Repeated points are ignored and
-    collinear points do not slow the vehicle.
+    ``waypoints="compact"`` flies a waypoint only where the heading changes
+    (:func:`compact_polyline`), ``"per-cell"`` every point; ``model`` is a
+    flight model (default :class:`~aerocover.flight.AutopilotModel`).
 
     Examples
     --------
-    >>> flight_time(np.array([[0.0, 0.0], [100.0, 0.0]]))  # 5 s up, 15 s cruise, 5 s down
-    25.0
+    >>> round(flight_time(np.array([[0.0, 0.0], [100.0, 0.0]])), 1)  # ArduPilot Copter at 5 m/s: 26.0 s measured
+    26.1
     """
-    model = model or FlightModel()
+    model = model or AutopilotModel()
+    p = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+    return float(model.time(compact_polyline(p) if waypoints == "compact" else p))
+
+
+def _point_mass_time(points_xy: np.ndarray, model: FlightModel) -> float:
     p = np.asarray(points_xy, dtype=float).reshape(-1, 2)
     seg = np.diff(p, axis=0)
     length = np.hypot(seg[:, 0], seg[:, 1])
@@ -167,8 +232,11 @@ class CostModel:
         Metres between cell centres along a row (``dx``, between columns) and
         along a column (``dy``, between rows). ``None`` means unknown: flight
         times then use a nominal 10 m cell and say so.
-    flight : FlightModel
-        Kinematics for flight times.
+    flight : AutopilotModel or FlightModel
+        The flight model of flight times (:data:`FLIGHT_MODELS`).
+    waypoints : {"compact", "per-cell"}
+        How the mission flies a path: a waypoint where the heading changes,
+        or one at every cell; flight times and the surrogate follow it.
     """
 
     objective: str = "turns"
@@ -176,7 +244,8 @@ class CostModel:
     k1: float = 1.0
     k2: float = 2.0
     cell_size: tuple[float, float] | None = None
-    flight: FlightModel = field(default_factory=FlightModel)
+    flight: AutopilotModel | FlightModel = field(default_factory=AutopilotModel)
+    waypoints: str = "compact"
 
     def __post_init__(self) -> None:
         if self.objective not in OBJECTIVES:
@@ -188,6 +257,8 @@ class CostModel:
             raise InputError("turn weights must satisfy 0 < psi45 < psi90 < psi135 (Eq. 2)")
         if not (0 < self.k1 < self.k2):
             raise InputError("the paper's weights must satisfy 0 < K1 < K2 (Eq. 3)")
+        if self.waypoints not in ("compact", "per-cell"):
+            raise InputError(f"waypoints must be compact or per-cell, not {self.waypoints!r}")
         if self.cell_size is not None:
             dx, dy = self.cell_size
             if not (dx > 0 and dy > 0 and math.isfinite(dx) and math.isfinite(dy)):
@@ -209,22 +280,24 @@ class CostModel:
     def move_weights(self) -> np.ndarray:
         """Surrogate cost of one move in each direction (8 values)."""
         if self.objective == "time":
-            return self.move_lengths_m() / self.flight.speed
+            lengths = self.move_lengths_m()
+            per_cell = self.flight.waypoint_cost(lengths) if self.waypoints == "per-cell" else 0.0
+            return lengths / self.flight.speed + per_cell
         return np.zeros(8)
 
     def turn_weights(self) -> np.ndarray:
         """Surrogate cost of a heading change of 0, 45, 90, 135 and 180 degrees.
 
-        Exact for ``turns`` and ``weighted``; for ``time`` the per-corner loss
-        on long legs (the module docstring), with heading changes measured on
-        the cell size's real angles averaged to the grid's.
+        Exact for ``turns`` and ``weighted``; for ``time`` the flight model's
+        own (``turn_weights(cell_size)``), and for a per-cell mission nothing
+        per turn beyond the moves, whose waypoints all cost alike.
         """
         if self.objective == "turns":
             return np.array([0.0, 1.0, 1.0, 1.0, 1.0])
         if self.objective == "weighted":
             p45, p90, p135 = self.psi
             return self.k1 * np.array([0.0, p45, p90, p135, 2 * p135 - p90])
-        return self.flight.corner_loss(np.array([0.0, 45.0, 90.0, 135.0, 180.0]))
+        return np.asarray(self.flight.turn_weights(self.size), dtype=float)
 
     def value(self, breakdown: "CostBreakdown") -> float:
         """The objective's value in a breakdown."""
@@ -303,7 +376,7 @@ def evaluate(path_rc: np.ndarray, cost: CostModel | None = None) -> CostBreakdow
     diagonal = (codes % 2 == 1).sum()
     length = float(len(codes) - diagonal + diagonal * math.sqrt(2.0))
     lengths_m = cost.move_lengths_m()[codes]
-    seconds = flight_time(path_xy(rc, cost), cost.flight)
+    seconds = flight_time(path_xy(rc, cost), cost.flight, cost.waypoints)
     b = CostBreakdown(
         turns=turns,
         turns_by_angle=by_angle,

@@ -15,10 +15,12 @@ import sys
 import threading
 import time
 
+from ..cost import FLIGHT_MODELS
 from ..errors import InputError
 from ..mission import OUTPUTS, parse_formats, plan_field, summary_text, write_outputs
 from ..mission.model import TRIGGERS
-from ..mission.pipeline import MAX_CELLS
+from ..mission.pipeline import MAX_CELLS, MAX_ITEMS
+from ..mission.waypoints import STYLES
 from . import add_verbosity
 from .plan_fleet import add_fleet_arguments, run_fleet_plan, wants_fleet
 
@@ -57,10 +59,17 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     pl.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     pl.add_argument("--time-limit", type=float, default=30.0, metavar="S", help="seconds per planner run (default 30)")
     pl.add_argument("--speed", type=float, default=5.0, metavar="M/S", help="cruise speed (default 5)")
-    pl.add_argument("--accel", type=float, default=1.0, metavar="M/S2", help="acceleration for flight times (default 1)")
+    pl.add_argument("--accel", type=float, default=None, metavar="M/S2", help="acceleration for flight times (default: the flight model's)")
+    pl.add_argument("--flight-model", choices=list(FLIGHT_MODELS), default="arducopter",
+                    help="flight times: arducopter (fitted to ArduPilot Copter, default) or point-mass (the earlier IRIS+ model)")
     o = p.add_argument_group("output")
     o.add_argument("--format", default="all", metavar="LIST", help=f"comma-separated subset of: {', '.join(OUTPUTS)} (default all)")
-    o.add_argument("--trigger", choices=TRIGGERS, default="image", help="camera command: IMAGE_START_CAPTURE (image) or DO_DIGICAM_CONTROL")
+    o.add_argument("--waypoints", choices=STYLES, default="compact",
+                   help="compact: a waypoint where the heading changes, photos by distance (default); per-cell: a waypoint and a photo command at every cell")
+    o.add_argument("--max-items", type=int, default=MAX_ITEMS, metavar="N",
+                   help=f"refuse a mission of more items than the autopilot stores (default {MAX_ITEMS}, ArduPilot's)")
+    o.add_argument("--trigger", choices=TRIGGERS, default="image",
+                   help="camera command of per-cell waypoints: IMAGE_START_CAPTURE (image) or DO_DIGICAM_CONTROL")
     o.add_argument("--geofence", action="store_true", help="put the field boundary into the plan's geofence (holes as exclusions)")
     o.add_argument("--json", action="store_true", help="print summary.json on stdout instead of the text summary")
     o.add_argument("--progress", choices=("auto", "always", "never"), default="auto",
@@ -140,6 +149,7 @@ def survey_options(args: argparse.Namespace, progress: "Progress | None") -> dic
         grid_angle=args.grid_angle,
         speed=args.speed,
         accel=args.accel,
+        flight_model=args.flight_model,
         planner=args.planner,
         seed=args.seed,
         time_limit=args.time_limit,
@@ -147,6 +157,8 @@ def survey_options(args: argparse.Namespace, progress: "Progress | None") -> dic
         allow_high=args.allow_high,
         connectivity=args.connectivity,
         trigger=args.trigger,
+        waypoints=args.waypoints,
+        max_items=args.max_items,
         exclude=args.exclude,
         repair=args.repair,
         callback=progress.callback if progress else None,

@@ -6,7 +6,7 @@ import argparse
 import json
 import sys
 
-from ..cost import OBJECTIVES, CostModel, FlightModel
+from ..cost import FLIGHT_MODELS, OBJECTIVES, CostModel, make_flight
 from ..errors import InputError
 from ..planners import Result, Stop, available, solve
 from ..problem import read_instance
@@ -24,7 +24,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--max-iterations", type=int, default=None, metavar="N", help="iteration limit (Harmony Search: improvisations)")
     p.add_argument("--cell-size", type=float, default=None, metavar="M", help="cell size in metres for lengths and flight times")
     p.add_argument("--speed", type=float, default=5.0, metavar="M/S", help="cruise speed for flight times (default 5)")
-    p.add_argument("--accel", type=float, default=1.0, metavar="M/S2", help="acceleration for flight times (default 1)")
+    p.add_argument("--accel", type=float, default=None, metavar="M/S2", help="acceleration for flight times (default: the flight model's)")
+    p.add_argument("--flight-model", choices=list(FLIGHT_MODELS), default="arducopter",
+                   help="flight times: arducopter (fitted to ArduPilot Copter, default) or point-mass (the earlier IRIS+ model)")
+    p.add_argument("--waypoints", choices=("compact", "per-cell"), default="compact",
+                   help="time a path flown with a waypoint where the heading changes (default) or at every cell")
     p.add_argument("--uav", type=int, default=None, metavar="K", help="plan only vehicle K (from 1) of a fleet instance over its whole grid (default: split the area among all vehicles)")
     p.add_argument("--plot", default=None, metavar="FILE.png", help="write a picture of the path")
     p.add_argument("--convergence-plot", default=None, metavar="FILE.png", help="write the convergence of the run")
@@ -86,7 +90,8 @@ def run(args: argparse.Namespace) -> int:
     if args.cell_size is not None and not args.cell_size > 0:
         raise InputError("--cell-size must be positive metres")
     objective = args.objective or ("time" if cell_size else "turns")
-    cost = CostModel(objective=objective, cell_size=cell_size, flight=FlightModel(speed=args.speed, accel=args.accel))
+    flight = make_flight(args.flight_model, args.speed, args.accel)
+    cost = CostModel(objective=objective, cell_size=cell_size, flight=flight, waypoints=args.waypoints)
     stop = Stop(time_limit=args.time_limit, max_iterations=args.max_iterations)
     uav = None if args.uav is None else args.uav - 1
     problem = inst.problem(cost, uav=uav)

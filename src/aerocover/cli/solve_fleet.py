@@ -11,7 +11,7 @@ import argparse
 import json
 import sys
 
-from ..cost import CostModel, FlightModel
+from ..cost import CostModel, make_flight
 from ..fleet import fleet_from_instance, plan_fleet
 from ..fleet.report import fleet_summary, fleet_text, split_strings
 from ..planners import Stop
@@ -25,7 +25,7 @@ def run_fleet(args: argparse.Namespace, inst: Instance) -> int:
     cost = CostModel(
         objective=args.objective or "time",
         cell_size=cell_size,
-        flight=FlightModel(speed=args.speed, accel=args.accel),
+        flight=make_flight(args.flight_model, args.speed, args.accel),
     )
     fleet = fleet_from_instance(inst, cost)
     stop = Stop(time_limit=args.time_limit, max_iterations=args.max_iterations)

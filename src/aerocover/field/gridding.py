@@ -34,7 +34,7 @@ import numpy as np
 import shapely
 from shapely.geometry import MultiPolygon, Polygon
 
-from ..cost import FlightModel, flight_time
+from ..cost import flight_time
 from ..errors import InputError
 from ..grid import Grid
 from .projection import UTMProjection
@@ -280,7 +280,7 @@ def edge_bearings(polygon_m: Polygon | MultiPolygon, count: int = 6) -> list[flo
     return [round(b, 3) for b, _ in out[:count]]
 
 
-def serpentine_time(grid: Grid, cell_size: tuple[float, float], flight: FlightModel | None = None) -> float:
+def serpentine_time(grid: Grid, cell_size: tuple[float, float], flight=None) -> float:
     """Estimated seconds of a back-and-forth along the rows, first to last cell of each row."""
     dx, dy = cell_size
     pts = []
@@ -310,7 +310,7 @@ def auto_angle(
     polygon_m: Polygon | MultiPolygon,
     cell_size: tuple[float, float],
     *,
-    flight: FlightModel | None = None,
+    flight=None,
     step_deg: float = 5.0,
     connectivity: int = 8,
 ) -> AngleChoice:

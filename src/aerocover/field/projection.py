@@ -54,6 +54,11 @@ def _transformers(epsg: int) -> tuple[pyproj.Transformer, pyproj.Transformer]:
     return fwd, inv
 
 
+@lru_cache(maxsize=16)
+def _proj(epsg: int) -> pyproj.Proj:
+    return pyproj.Proj(f"EPSG:{epsg}")
+
+
 @dataclass(frozen=True)
 class UTMProjection:
     """WGS84 lon/lat <-> one UTM zone, in metres (x east, y north)."""
@@ -77,6 +82,10 @@ class UTMProjection:
         _, inv = _transformers(self.epsg)
         lon, lat = inv.transform(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
         return np.asarray(lon, dtype=float), np.asarray(lat, dtype=float)
+
+    def scale(self, lon: float, lat: float) -> float:
+        """The point scale factor k at ``(lon, lat)``: metres in the zone per metre on the ground."""
+        return float(_proj(self.epsg).get_factors(lon, lat).meridional_scale)
 
     def to_utm(self, geom):
         """A shapely geometry in lon/lat, projected to metres."""

@@ -47,7 +47,7 @@ from typing import Any, Callable, Iterable, Sequence
 import numpy as np
 
 from ..camera import Camera, Survey
-from ..cost import CostModel, FlightModel, flight_time, path_xy
+from ..cost import CostModel, flight_time, make_flight, path_xy
 from ..errors import InputError
 from ..field import Field
 from ..field.gridding import AngleChoice, Coverage, FieldGrid, coverage
@@ -55,19 +55,23 @@ from ..io import AtomicDir, write_text_atomic, write_with_atomic
 from ..mission.model import TRIGGERS
 from ..mission.pipeline import (
     MAX_CELLS,
+    MAX_ITEMS,
     MAX_POINT_DISTANCE_M,
     FieldPlan,
+    check_items,
+    check_max_items,
     check_near,
-    parse_point,
     default_point,
     field_for,
     lay_grid,
     make_field_plan,
     parse_formats,
+    parse_point,
     survey_for,
     write_outputs,
 )
 from ..mission.route import plan_route
+from ..mission.waypoints import check_style
 from ..planners import Stop
 from .model import FleetProblem, make_fleet
 from .plan import FleetParams, _child_seeds, _Planner, search_split, sorties_needed
@@ -308,7 +312,8 @@ def plan_fleet_field(
     side_overlap: float = 70.0,
     grid_angle: float | str = "auto",
     speed: float = 5.0,
-    accel: float = 1.0,
+    accel: float | None = None,
+    flight_model: str = "arducopter",
     planner="auto",
     seed: int = 0,
     time_limit: float | None = 30.0,
@@ -316,6 +321,8 @@ def plan_fleet_field(
     allow_high: bool = False,
     connectivity: int = 8,
     trigger: str = "image",
+    waypoints: str = "compact",
+    max_items: int | None = MAX_ITEMS,
     exclude: Iterable[str | os.PathLike] = (),
     repair: bool = False,
     max_point_distance_m: float = MAX_POINT_DISTANCE_M,
@@ -345,12 +352,14 @@ def plan_fleet_field(
         raise InputError(f"camera trigger must be one of {', '.join(TRIGGERS)}, not {trigger!r}")
     if not isinstance(max_cells, int) or max_cells < 1:
         raise InputError(f"max cells must be a positive whole number, not {max_cells!r}")
+    check_style(waypoints)
+    check_max_items(max_items)
     names = [v.name or f"uav{i + 1}" for i, v in enumerate(vehicles)]
     if len(set(names)) != len(names):
         raise InputError("two vehicles share a name; each gets its own mission folder")
     surv = survey_for(camera, altitude_m, gsd_cm, front_overlap, side_overlap, allow_high)
-    base_flight = FlightModel(speed=speed, accel=accel)
-    flights = [FlightModel(speed=v.speed or speed, accel=accel) for v in vehicles]
+    base_flight = make_flight(flight_model, speed, accel)
+    flights = [make_flight(flight_model, v.speed or speed, accel) for v in vehicles]
     fld = field_for(field, surv, exclude=exclude, repair=repair)
     proj = fld.projection
     points_m = []
@@ -370,7 +379,7 @@ def plan_fleet_field(
         notes.append(note)
     cell = surv.cell_size
     fg, choice = lay_grid(fld, surv, grid_angle, base_flight, connectivity=connectivity, max_cells=max_cells)
-    costs = [CostModel(objective="time", cell_size=cell, flight=f) for f in flights]
+    costs = [CostModel(objective="time", cell_size=cell, flight=f, waypoints=waypoints) for f in flights]
     pairs = _vehicle_cells(fg, points_m)
     centres = fg.centres_m
     overhead = []
@@ -403,7 +412,7 @@ def plan_fleet_field(
         landing_xy = path_xy(sub.m_to_rc(ld_m), problem.cost)[0]
         route = plan_route(problem.grid, start_order, end_order, problem.cost, planner=planner, rng=seeds[k],
                            stop=stop, callback=callback, landing_xy=landing_xy)
-        seconds = flight_time(np.vstack([tk_m, sub.centres_m[route.cells], ld_m]), problem.cost.flight)
+        seconds = flight_time(np.vstack([tk_m, sub.centres_m[route.cells], ld_m]), problem.cost.flight, problem.cost.waypoints)
         return seconds, (route, sub)
 
     plans = _Planner(fleet, plan_part, strict=False, name=str(planner))
@@ -418,8 +427,9 @@ def plan_fleet_field(
             fld, surv, sub, choice, route, problem.cost, takeoff=v.takeoff, landing=v.landing or v.takeoff,
             takeoff_m=points_m[k][0], landing_m=points_m[k][1], note=notes[k], trigger=trigger, seed=seeds[k],
             started=t0, options={"planner": str(planner), "time_limit": time_limit, "vehicle": names[k]},
-            name=f"{fld.name} {names[k]}",
+            name=f"{fld.name} {names[k]}", style=waypoints,
         )
+        check_items(part.mission, max_items, f"{names[k]}'s mission")
         part_warnings = [w for w in part.warnings if not w.startswith("the boundary was repaired")]
         t = part.mission_time_s()
         sorties = sorties_needed(t, v.endurance_s)

@@ -36,7 +36,7 @@ import shapely
 from shapely.geometry import Point
 
 from ..camera import Camera, Survey, camera_from_arg, check_altitude, survey
-from ..cost import CostModel, FlightModel
+from ..cost import CostModel, make_flight
 from ..errors import InputError
 from ..field import Field, read_field
 from ..field.gridding import AngleChoice, Coverage, FieldGrid, auto_angle, coverage, grid_field
@@ -53,6 +53,10 @@ MAX_POINT_DISTANCE_M = 3000.0
 
 #: Default limit on the number of cells of a grid.
 MAX_CELLS = 5000
+
+#: Mission items an autopilot stores by default: ArduPilot Copter accepts 650 and refuses 651
+#: (MAV_MISSION_NO_SPACE, measured in SITL), home included.
+MAX_ITEMS = 650
 
 #: What ``formats`` may name, and the file each writes.
 OUTPUTS = {
@@ -235,7 +239,8 @@ def plan_field(
     takeoff: Sequence[float] | str | None = None,
     landing: Sequence[float] | str | None = None,
     speed: float = 5.0,
-    accel: float = 1.0,
+    accel: float | None = None,
+    flight_model: str = "arducopter",
     planner="auto",
     seed: int = 0,
     time_limit: float | None = 30.0,
@@ -243,6 +248,8 @@ def plan_field(
     allow_high: bool = False,
     connectivity: int = 8,
     trigger: str = "image",
+    waypoints: str = "compact",
+    max_items: int | None = MAX_ITEMS,
     exclude: Iterable[str | os.PathLike] = (),
     repair: bool = False,
     max_point_distance_m: float = MAX_POINT_DISTANCE_M,
@@ -286,8 +293,10 @@ def plan_field(
         raise InputError(f"camera trigger must be one of {', '.join(TRIGGERS)}, not {trigger!r}")
     if not isinstance(max_cells, int) or max_cells < 1:
         raise InputError(f"max cells must be a positive whole number, not {max_cells!r}")
+    check_style(waypoints)
+    check_max_items(max_items)
     surv = survey_for(camera, altitude_m, gsd_cm, front_overlap, side_overlap, allow_high)
-    flight = FlightModel(speed=speed, accel=accel)
+    flight = make_flight(flight_model, speed, accel)
     tk = parse_point(takeoff, "take-off")
     ld = parse_point(landing, "landing")
     fld = field_for(field, surv, exclude=exclude, repair=repair)
@@ -307,7 +316,7 @@ def plan_field(
     check_near(fld, ld_m, "the landing", max_point_distance_m)
     cell = surv.cell_size
     fg, choice = lay_grid(fld, surv, grid_angle, flight, connectivity=connectivity, max_cells=max_cells)
-    cost = CostModel(objective="time", cell_size=cell, flight=flight)
+    cost = CostModel(objective="time", cell_size=cell, flight=flight, waypoints=waypoints)
     stop = Stop(time_limit=time_limit) if time_limit else Stop()
     ld_rc = fg.m_to_rc(ld_m)[0]
     route = plan_route(
@@ -321,11 +330,29 @@ def plan_field(
         callback=callback,
         landing_xy=np.array([ld_rc[1] * cell[0], -ld_rc[0] * cell[1]]),
     )
-    return make_field_plan(
+    plan = make_field_plan(
         fld, surv, fg, choice, route, cost, takeoff=tk, landing=ld, takeoff_m=tk_m, landing_m=ld_m,
-        note=note, trigger=trigger, seed=seed, started=t0,
+        note=note, trigger=trigger, seed=seed, started=t0, style=waypoints,
         options={"planner": planner if isinstance(planner, str) else getattr(planner, "__name__", "custom"), "time_limit": time_limit},
     )
+    check_items(plan.mission, max_items)
+    return plan
+
+
+def check_max_items(max_items: int | None) -> None:
+    if max_items is not None and (not isinstance(max_items, int) or isinstance(max_items, bool) or max_items < 8):
+        raise InputError(f"--max-items must be a whole number of at least 8, not {max_items!r}")
+
+
+def check_items(mission: Mission, max_items: int | None, what: str = "the mission") -> None:
+    """Refuse a mission the autopilot cannot store (more than ``max_items`` items, home included)."""
+    n = mission.item_count
+    if max_items is not None and n > max_items:
+        hint = "; per-cell waypoints take two items a photo, --waypoints compact far fewer" if mission.style == "per-cell" else ""
+        raise InputError(
+            f"{what} has {n} mission items, more than --max-items {max_items} that the autopilot stores{hint};"
+            " fly higher, split the field among vehicles (--uav) or raise --max-items if the autopilot stores more"
+        )
 
 
 def survey_for(camera: Camera | str, altitude_m: float | None, gsd_cm: float | None, front_overlap: float,
@@ -351,7 +378,7 @@ def field_for(field: Field | str | os.PathLike, surv: Survey, *, exclude: Iterab
     return fld
 
 
-def lay_grid(fld: Field, surv: Survey, grid_angle: float | str, flight: FlightModel, *, connectivity: int = 8,
+def lay_grid(fld: Field, surv: Survey, grid_angle: float | str, flight, *, connectivity: int = 8,
              max_cells: int = MAX_CELLS) -> tuple[FieldGrid, AngleChoice | None]:
     """The grid of :func:`plan_field`: at the given angle or the one with the shortest estimated flight."""
     cell = surv.cell_size
@@ -397,7 +424,7 @@ def make_field_plan(
     started: float,
     options: dict,
     name: str | None = None,
-    style: str = "per-cell",
+    style: str = "compact",
 ) -> FieldPlan:
     """The :class:`FieldPlan` of a route over ``fg``: detours round holes, the mission, coverage, warnings.
 
@@ -433,7 +460,7 @@ def make_field_plan(
         lonlat=wp_ll,
         cells=wps.cells,
         action=wps.action,
-        step_m=wps.step_m,
+        step_m=wps.step_m / proj.scale(*fg.lonlat[wps.shots[0]]) if len(wps.shots) else wps.step_m,  # on the ground
         shots_lonlat=fg.lonlat[wps.shots],
         trigger=trigger,
         style=style,
@@ -550,7 +577,8 @@ def summary_text(plan: FieldPlan) -> str:
         f"  overlaps     front {sv['front_overlap_pct']:g} %, side {sv['side_overlap_pct']:g} %: trigger every {sv['trigger_distance_m']:.1f} m, lines {sv['line_spacing_m']:.1f} m apart",
         f"  grid         {g['cells']} cells ({g['rows']} x {g['cols']}) at {g['angle_deg']:.1f} deg ({g['angle_mode']})",
         f"  coverage     {100 * c['photo_coverage_share']:.2f} % of the field photographed; {100 * c['photo_area_outside_share']:.1f} % of photo area outside it",
-        f"  photos       {r['photos']} at {r['waypoints']} waypoints; {r['transit_cells']} transit cell(s)"
+        f"  photos       {r['photos']} at {r['waypoints']} {r['waypoint_style']} waypoints, {m['items']} mission items;"
+        f" {r['transit_cells']} transit cell(s)"
         + (f", {r['detour_waypoints']} detour waypoint(s) around no-fly holes" if r["detour_waypoints"] else ""),
     ]
     if r["transit_reason"]:
