@@ -10,7 +10,8 @@ The items, in order (MAVLink common message set, ``MAV_CMD``):
    - ``compact`` missions: ``DO_SET_CAM_TRIGG_DIST`` (206) with the run's
      step and an immediate shot (param 3 = 1) where a run of photos
      starts, ``DO_SET_CAM_TRIGG_DIST(0, 0, 1)`` (stop, one shot now) where
-     one ends or a lone photo is taken;
+     one ends or a lone photo is taken, ``DO_SET_CAM_TRIGG_DIST(step, 0, 0)``
+     (no shot now) where a sortie resumes a run an earlier one began;
    - ``per-cell`` missions: ``IMAGE_START_CAPTURE`` (2000; all cameras,
      interval 0, one image) or ``DO_DIGICAM_CONTROL`` (203; shoot = 1) at
      every photographed cell;
@@ -30,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .waypoints import NONE, RUN_START, STYLES
+from .waypoints import NONE, RUN_RESUME, RUN_START, STYLES, item_count
 
 NAV_WAYPOINT = 16
 NAV_LAND = 21
@@ -116,8 +117,8 @@ class Mission:
 
     @property
     def photo(self) -> np.ndarray:
-        """Whether the camera acts (takes a photo) at each waypoint."""
-        return self.action != NONE
+        """Whether the camera takes a photo at each waypoint."""
+        return (self.action != NONE) & (self.action != RUN_RESUME)
 
     @property
     def photos(self) -> int:
@@ -126,13 +127,14 @@ class Mission:
     @property
     def item_count(self) -> int:
         """Mission items the autopilot stores: :meth:`items` and the home position (item 0)."""
-        return len(self.items()) + 1
+        return item_count(self.action)
 
     def _camera(self, action: int, step: float, cell: int, k: int) -> Item | None:
         if action == NONE:
             return None
-        if self.style == "compact":
-            params = (float(step) if action == RUN_START else 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0)
+        if self.style == "compact" or action == RUN_RESUME:
+            distance = float(step) if action in (RUN_START, RUN_RESUME) else 0.0
+            params = (distance, 0.0, 0.0 if action == RUN_RESUME else 1.0, 0.0, 0.0, 0.0, 0.0)
             return Item(DO_SET_CAM_TRIGG_DIST, FRAME_MISSION, params, "trigger", cell, k)
         if self.trigger == "image":
             return Item(IMAGE_START_CAPTURE, FRAME_MISSION, (0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0), "trigger", cell, k)
@@ -147,7 +149,7 @@ class Mission:
         ]
         rows = zip(self.lonlat.tolist(), self.cells.tolist(), self.action.tolist(), self.step_m.tolist())
         for k, ((lon, lat), cell, action, step) in enumerate(rows):
-            kind = "photo" if action != NONE else ("transit" if cell >= 0 else "detour")
+            kind = "photo" if action not in (NONE, RUN_RESUME) else ("transit" if cell >= 0 else "detour")
             out.append(Item(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, NAN, lat, lon, alt), kind, cell, k))
             camera = self._camera(action, step, cell, k)
             if camera is not None:

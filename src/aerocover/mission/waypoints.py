@@ -36,8 +36,10 @@ from ..errors import InputError
 
 STYLES = ("compact", "per-cell")
 
-#: What a waypoint does with the camera: nothing, one shot, start shooting by distance, stop (with a last shot).
-NONE, SHOT, RUN_START, RUN_END = 0, 1, 2, 3
+#: What a waypoint does with the camera: nothing, one shot, start shooting by distance (with a first shot),
+#: stop (with a last shot), or resume shooting by distance without a shot (a sortie that goes on with a run
+#: whose first photo an earlier sortie took).
+NONE, SHOT, RUN_START, RUN_END, RUN_RESUME = 0, 1, 2, 3, 4
 
 # relative tolerance of "the same heading": grid moves are exact up to rounding of the projection
 _COLLINEAR = 1e-6
@@ -54,9 +56,9 @@ class Waypoints:
     cells : (k,) int array
         The cell at each waypoint, -1 for a detour point around a no-fly hole.
     action : (k,) int array
-        :data:`NONE`, :data:`SHOT`, :data:`RUN_START` or :data:`RUN_END`.
+        :data:`NONE`, :data:`SHOT`, :data:`RUN_START`, :data:`RUN_END` or :data:`RUN_RESUME`.
     step_m : (k,) float array
-        At a :data:`RUN_START`, the distance between the run's photos (0 elsewhere).
+        At a :data:`RUN_START` or :data:`RUN_RESUME`, the distance between the run's photos (0 elsewhere).
     jump : (k - 1,) bool array
         Legs that join two parts of the grid that are not neighbours.
     shots : (m,) int array
@@ -80,12 +82,27 @@ class Waypoints:
 
     @property
     def photo(self) -> np.ndarray:
-        """Whether the camera acts at each waypoint (it takes a photo there)."""
-        return self.action != NONE
+        """Whether the camera takes a photo at each waypoint."""
+        return (self.action != NONE) & (self.action != RUN_RESUME)
+
+    @property
+    def items(self) -> int:
+        """Mission items these waypoints take: one each, and one more where the camera acts."""
+        return item_count(self.action)
 
     @property
     def detours(self) -> int:
         return int((self.cells < 0).sum())
+
+
+#: Mission items besides the waypoints': home, take-off, speed, the approach above the landing point, land.
+FIXED_ITEMS = 5
+
+
+def item_count(action: np.ndarray) -> int:
+    """Items of a mission whose waypoints have these camera actions, home included."""
+    action = np.asarray(action)
+    return FIXED_ITEMS + len(action) + int((action != NONE).sum())
 
 
 def check_style(style: str) -> str:
