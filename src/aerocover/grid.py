@@ -150,6 +150,16 @@ class Grid:
             raise InputError(f"[{row}, {col}] is not a cell of the area")
         return int(self.index[row, col])
 
+    def row_runs(self) -> list[list[np.ndarray]]:
+        """Per row that has cells, its runs of side-by-side cells (cell indices by increasing column)."""
+        out = []
+        for r in range(self.shape[0]):
+            cols = np.flatnonzero(self.mask[r])
+            if len(cols):
+                breaks = np.flatnonzero(np.diff(cols) > 1) + 1
+                out.append([self.index[r, run] for run in np.split(cols, breaks)])
+        return out
+
     def degree(self) -> np.ndarray:
         """Number of neighbours of every cell."""
         return (self.neighbours >= 0).sum(axis=1)

@@ -19,7 +19,7 @@ from ..cost import FLIGHT_MODELS
 from ..errors import InputError
 from ..mission import OUTPUTS, parse_formats, plan_field, summary_text, write_outputs
 from ..mission.model import TRIGGERS
-from ..mission.pipeline import MAX_CELLS, MAX_ITEMS
+from ..mission.pipeline import HOLES, MAX_CELLS, MAX_ITEMS, PATTERNS
 from ..mission.waypoints import STYLES
 from . import add_verbosity
 from .plan_fleet import add_fleet_arguments, run_fleet_plan, wants_fleet
@@ -52,10 +52,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     g.add_argument("--connectivity", type=int, choices=(4, 8), default=8, help="moves between cells (default 8)")
     g.add_argument("--max-cells", type=int, default=MAX_CELLS, metavar="N", help=f"refuse grids with more cells (default {MAX_CELLS})")
     f = p.add_argument_group("field")
-    f.add_argument("--exclude", action="append", default=[], metavar="FILE", help="more no-fly zones (repeatable)")
+    f.add_argument("--exclude", action="append", default=[], metavar="FILE", help="more no-fly zones (repeatable), never flown over")
+    f.add_argument("--holes", choices=HOLES, default="avoid",
+                   help="the field's own holes: avoid (no-fly, legs go round them; default) or overfly (no photos needed, legs may cross)")
     f.add_argument("--repair", action="store_true", help="repair an invalid boundary with make_valid instead of refusing it")
     pl = p.add_argument_group("planning")
     pl.add_argument("--planner", default="auto", help="planner name (default auto)")
+    pl.add_argument("--pattern", choices=PATTERNS, default="auto",
+                    help="auto: the fastest of the lawnmower over the grid and the planner's paths (default);"
+                         " lawnmower: the survey a ground station draws, over the same cells; planner: the planner's path alone")
     pl.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     pl.add_argument("--time-limit", type=float, default=30.0, metavar="S", help="seconds per planner run (default 30)")
     pl.add_argument("--speed", type=float, default=5.0, metavar="M/S", help="cruise speed (default 5)")
@@ -159,6 +164,8 @@ def survey_options(args: argparse.Namespace, progress: "Progress | None") -> dic
         trigger=args.trigger,
         waypoints=args.waypoints,
         max_items=args.max_items,
+        pattern=args.pattern,
+        holes=args.holes,
         exclude=args.exclude,
         repair=args.repair,
         callback=progress.callback if progress else None,

@@ -45,6 +45,11 @@ class Field:
         Properties of the first polygon feature (GeoJSON, shapefile).
     repaired : str or None
         What ``make_valid`` repaired, if anything.
+    excluded : int
+        How many ``exclude`` zones were cut out.
+    no_fly : tuple of Polygon
+        The ``exclude`` zones in metres: never flown over, whatever is done
+        with the field's own holes.
     """
 
     name: str
@@ -56,6 +61,7 @@ class Field:
     properties: dict = field(default_factory=dict)
     repaired: str | None = None
     excluded: int = 0
+    no_fly: tuple = ()
 
     @property
     def area_m2(self) -> float:
@@ -132,7 +138,12 @@ def from_geometry(
         properties=dict(properties or {}),
         repaired=repaired,
         excluded=len(exclusions),
+        no_fly=tuple(p for g in exclusions for p in _parts(proj.to_utm(shapely.force_2d(g)))),
     )
+
+
+def _parts(geom) -> list[Polygon]:
+    return [g for g in getattr(geom, "geoms", [geom]) if isinstance(g, Polygon) and g.area > 0]
 
 
 def read_field(

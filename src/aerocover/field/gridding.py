@@ -166,6 +166,7 @@ def grid_field(
     projection: UTMProjection | None = None,
     max_cells: int | None = None,
     search_phase: bool = True,
+    phase: tuple[float, float] | None = None,
 ) -> FieldGrid:
     """Lay the grid of photo cells on a field in metres.
 
@@ -185,6 +186,8 @@ def grid_field(
     search_phase : bool
         Try the lattice shifted by half a cell in each direction and keep
         the shift with the fewest cells.
+    phase : (along, across), optional
+        The lattice's offset in fractions of a cell, instead of the search.
 
     Examples
     --------
@@ -205,7 +208,10 @@ def grid_field(
     if max_cells is not None and estimate > 50 * max_cells:
         need = int(local.area / (dx * dy))
         raise InputError(f"the grid would need about {need} cells, more than --max-cells {max_cells}; fly higher or use a coarser GSD")
-    phases = [(0.0, 0.0), (0.5, 0.0), (0.0, 0.5), (0.5, 0.5)] if search_phase else [(0.0, 0.0)]
+    if phase is not None:
+        phases = [tuple(phase)]
+    else:
+        phases = list(COARSE_PHASES) if search_phase else [(0.0, 0.0)]
     best = None
     for ph in phases:
         hit, share, o = _lattice_mask(local, holes_local, dx, dy, ph, exact=True)
@@ -299,11 +305,105 @@ def serpentine_time(grid: Grid, cell_size: tuple[float, float], flight=None) -> 
 
 @dataclass(frozen=True)
 class AngleChoice:
-    """The grid angle :func:`auto_angle` picked, and what it compared."""
+    """The grid angle and offset :func:`search_grid` picked, and what it compared."""
 
     angle_deg: float
     estimated_time_s: float
-    tried: tuple[tuple[float, float, int], ...]  # (angle, estimated seconds, cells)
+    tried: tuple[tuple[float, float, int], ...]  # (angle, estimated seconds, cells), the best offset of each angle
+    phase: tuple[float, float] = (0.0, 0.0)
+    cells: int = 0
+    grids: int = 0
+
+
+#: Lattice offsets (fractions of a cell along and across the rows) tried at the best angles.
+FINE_PHASES = tuple((a, b) for a in (0.0, 1 / 3, 2 / 3) for b in (0.0, 1 / 3, 2 / 3))
+COARSE_PHASES = ((0.0, 0.0), (0.5, 0.0), (0.0, 0.5), (0.5, 0.5))
+
+
+def lawnmower_time(fg: FieldGrid, flight=None, takeoff_xy=None, landing_xy=None) -> float:
+    """Estimated seconds of the lawnmower over a grid, entered at its best corner.
+
+    Each row is flown from its first cell to its last (gaps straight over),
+    the rows one after the other, from the take-off point to the landing
+    point where given; timed by the flight model as compact waypoints.
+    """
+    ends = [(run[0][0], run[-1][-1]) for run in fg.grid.row_runs()]
+    xy = fg.centres_m
+    best = math.inf
+    for rows in (ends, ends[::-1]):
+        for east in (True, False):
+            pts = [] if takeoff_xy is None else [np.asarray(takeoff_xy, dtype=float)]
+            forward = east
+            for a, b in rows:
+                pts.extend([xy[a], xy[b]] if forward else [xy[b], xy[a]])
+                forward = not forward
+            if landing_xy is not None:
+                pts.append(np.asarray(landing_xy, dtype=float))
+            best = min(best, flight_time(np.array(pts), flight))
+    return float(best)
+
+
+def search_grid(
+    polygon_m: Polygon | MultiPolygon,
+    cell_size: tuple[float, float],
+    *,
+    flight=None,
+    takeoff_xy=None,
+    landing_xy=None,
+    step_deg: float = 5.0,
+    refine: int = 3,
+    connectivity: int = 8,
+    projection: UTMProjection | None = None,
+    max_cells: int | None = None,
+) -> tuple[FieldGrid, AngleChoice]:
+    """The grid angle and lattice offset whose lawnmower flies fastest; ties go to fewer cells.
+
+    Every ``step_deg`` degrees in ``[0, 180)`` and the bearings of the
+    field's longest edges, each at four offsets (half a cell along and
+    across); then the ``refine`` best angles again, one and two degrees
+    either side, at nine offsets (thirds of a cell). The estimate is
+    :func:`lawnmower_time` from the take-off to the landing point. Ties
+    within 0.5 % go to the grid with fewer cells, then to the earlier
+    candidate (the longest edges come first).
+    """
+    seen: dict[tuple[float, float], tuple[float, int, FieldGrid]] = {}
+
+    def trial(angle: float, phase: tuple[float, float]):
+        key = (round(angle % 180.0, 4), phase)
+        if key not in seen:
+            g = grid_field(polygon_m, cell_size, angle % 180.0, connectivity=connectivity, projection=projection,
+                           max_cells=None, phase=phase)
+            seen[key] = (lawnmower_time(g, flight, takeoff_xy, landing_xy), g.n, g)
+        return seen[key]
+
+    def better(a, b) -> bool:  # is estimate a better than b: faster, or as fast with fewer cells
+        return a[0] < b[0] * (1 - 0.005) or (a[0] <= b[0] * (1 + 0.005) and a[1] < b[1])
+
+    angles: list[float] = []
+    for a in edge_bearings(polygon_m) + [float(x) for x in np.arange(0.0, 180.0, step_deg)]:
+        if all(min(abs(a - s), 180 - abs(a - s)) >= 0.25 for s in angles):
+            angles.append(a)
+    per_angle = {}
+    for a in angles:
+        for ph in COARSE_PHASES:
+            t = trial(a, ph)
+            if a not in per_angle or better(t, per_angle[a][0]):
+                per_angle[a] = (t, ph)
+    ranked = sorted(angles, key=lambda a: per_angle[a][0][0])
+    best_key = None
+    for a in ranked[:refine]:
+        for da in (-2.0, -1.0, 0.0, 1.0, 2.0):
+            for ph in FINE_PHASES + COARSE_PHASES:
+                t = trial(a + da, ph)
+                if best_key is None or better(t, seen[best_key]):
+                    best_key = (round((a + da) % 180.0, 4), ph)
+    seconds, cells, fg = seen[best_key]
+    if max_cells is not None and cells > max_cells:
+        raise InputError(f"the grid would need {cells} cells, more than --max-cells {max_cells}; fly higher or use a coarser GSD")
+    tried = tuple((a, per_angle[a][0][0], per_angle[a][0][1]) for a in angles)
+    choice = AngleChoice(angle_deg=fg.angle_deg, estimated_time_s=seconds, tried=tried, phase=best_key[1],
+                         cells=cells, grids=len(seen))
+    return fg, choice
 
 
 def auto_angle(
@@ -314,26 +414,8 @@ def auto_angle(
     step_deg: float = 5.0,
     connectivity: int = 8,
 ) -> AngleChoice:
-    """The grid angle with the shortest estimated flight time.
-
-    Tries the bearings of the field's longest edges and every ``step_deg``
-    degrees in ``[0, 180)``; the estimate is :func:`serpentine_time` over the
-    grid laid at that angle. Ties (within 0.5 %) go to the longest edge.
-    """
-    candidates = edge_bearings(polygon_m) + [float(a) for a in np.arange(0.0, 180.0, step_deg)]
-    seen: list[float] = []
-    tried = []
-    best = None
-    for a in candidates:
-        if any(min(abs(a - s), 180 - abs(a - s)) < 0.25 for s in seen):
-            continue
-        seen.append(a)
-        g = grid_field(polygon_m, cell_size, a, connectivity=connectivity, search_phase=False)
-        t = serpentine_time(g.grid, cell_size, flight)
-        tried.append((a, t, g.n))
-        if best is None or t < best[1] * (1 - 0.005):
-            best = (a, t)
-    return AngleChoice(angle_deg=best[0], estimated_time_s=best[1], tried=tuple(tried))
+    """The grid angle with the fastest lawnmower, offset included (:func:`search_grid` without end points)."""
+    return search_grid(polygon_m, cell_size, flight=flight, step_deg=step_deg, connectivity=connectivity)[1]
 
 
 # ----------------------------------------------------------------------------

@@ -54,17 +54,23 @@ from ..field.gridding import AngleChoice, Coverage, FieldGrid, coverage
 from ..io import AtomicDir, write_text_atomic, write_with_atomic
 from ..mission.model import TRIGGERS
 from ..mission.pipeline import (
+    HOLES,
     MAX_CELLS,
     MAX_ITEMS,
+    PATTERNS,
     MAX_POINT_DISTANCE_M,
     FieldPlan,
+    check_choice,
     check_items,
     check_max_items,
     check_near,
     default_point,
+    fastest,
     field_for,
     lay_grid,
     make_field_plan,
+    mower_candidates,
+    no_fly_zones,
     parse_formats,
     parse_point,
     survey_for,
@@ -323,6 +329,8 @@ def plan_fleet_field(
     trigger: str = "image",
     waypoints: str = "compact",
     max_items: int | None = MAX_ITEMS,
+    pattern: str = "auto",
+    holes: str = "avoid",
     exclude: Iterable[str | os.PathLike] = (),
     repair: bool = False,
     max_point_distance_m: float = MAX_POINT_DISTANCE_M,
@@ -354,6 +362,8 @@ def plan_fleet_field(
         raise InputError(f"max cells must be a positive whole number, not {max_cells!r}")
     check_style(waypoints)
     check_max_items(max_items)
+    check_choice(pattern, PATTERNS, "pattern")
+    check_choice(holes, HOLES, "holes")
     names = [v.name or f"uav{i + 1}" for i, v in enumerate(vehicles)]
     if len(set(names)) != len(names):
         raise InputError("two vehicles share a name; each gets its own mission folder")
@@ -423,11 +433,17 @@ def plan_fleet_field(
     warnings = []
     for k, v in enumerate(vehicles):
         problem, (_, (route, sub)) = plans.plan(k, owner)
+        # the vehicle's own part flown as fast as it goes: the planner's path or the lawnmower over the part
+        candidates = [] if pattern == "lawnmower" else [("planner's path over the vehicle's part", route)]
+        if pattern != "planner":
+            candidates += mower_candidates(sub, problem.cost)
+        route, tried = fastest(sub, problem.cost, *points_m[k], no_fly_zones(fld, holes), candidates)
         part = make_field_plan(
             fld, surv, sub, choice, route, problem.cost, takeoff=v.takeoff, landing=v.landing or v.takeoff,
             takeoff_m=points_m[k][0], landing_m=points_m[k][1], note=notes[k], trigger=trigger, seed=seeds[k],
-            started=t0, options={"planner": str(planner), "time_limit": time_limit, "vehicle": names[k]},
-            name=f"{fld.name} {names[k]}", style=waypoints,
+            started=t0, name=f"{fld.name} {names[k]}", style=waypoints, holes=holes,
+            options={"planner": str(planner), "time_limit": time_limit, "vehicle": names[k], "pattern": pattern,
+                     "holes": holes, "candidates": tried},
         )
         check_items(part.mission, max_items, f"{names[k]}'s mission")
         part_warnings = [w for w in part.warnings if not w.startswith("the boundary was repaired")]

@@ -39,11 +39,13 @@ from ..camera import Camera, Survey, camera_from_arg, check_altitude, survey
 from ..cost import CostModel, make_flight
 from ..errors import InputError
 from ..field import Field, read_field
-from ..field.gridding import AngleChoice, Coverage, FieldGrid, auto_angle, coverage, grid_field
+from ..field.gridding import AngleChoice, Coverage, FieldGrid, coverage, grid_field, search_grid
 from ..io import AtomicDir, write_text_atomic, write_with_atomic
 from ..planners import Stop
 from .detour import add_detours
 from .model import TRIGGERS, Mission
+from ..errors import NoPathError
+from .lawnmower import lawnmowers
 from .route import Route, plan_route
 from .waypoints import Waypoints, check_style
 from .waypoints import build as build_waypoints
@@ -57,6 +59,10 @@ MAX_CELLS = 5000
 #: Mission items an autopilot stores by default: ArduPilot Copter accepts 650 and refuses 651
 #: (MAV_MISSION_NO_SPACE, measured in SITL), home included.
 MAX_ITEMS = 650
+
+#: How the route is chosen (:func:`best_route`) and what is done with the field's holes.
+PATTERNS = ("auto", "lawnmower", "planner")
+HOLES = ("avoid", "overfly")
 
 #: What ``formats`` may name, and the file each writes.
 OUTPUTS = {
@@ -133,6 +139,8 @@ class FieldPlan:
                 "angle_mode": "auto" if self.angle is not None else "given",
                 "angle_estimated_time_s": self.angle.estimated_time_s if self.angle else None,
                 "angles_tried": len(self.angle.tried) if self.angle else 0,
+                "grids_tried": self.angle.grids if self.angle else 0,
+                "phase": list(self.angle.phase) if self.angle else None,
                 "cells": g.n,
                 "rows": int(g.grid.shape[0]),
                 "cols": int(g.grid.shape[1]),
@@ -178,6 +186,9 @@ class FieldPlan:
                 "objective": self.cost.objective,
                 "seed": self.seed,
                 "planner_runtime_s": r.extra.get("planner_runtime_s", 0.0),
+                "pattern": self.options.get("pattern"),
+                "holes": self.options.get("holes", "avoid"),
+                "candidates": self.options.get("candidates", []),
             },
             "runtime_s": self.runtime,
             "warnings": list(self.warnings),
@@ -250,6 +261,8 @@ def plan_field(
     trigger: str = "image",
     waypoints: str = "compact",
     max_items: int | None = MAX_ITEMS,
+    pattern: str = "auto",
+    holes: str = "avoid",
     exclude: Iterable[str | os.PathLike] = (),
     repair: bool = False,
     max_point_distance_m: float = MAX_POINT_DISTANCE_M,
@@ -295,6 +308,8 @@ def plan_field(
         raise InputError(f"max cells must be a positive whole number, not {max_cells!r}")
     check_style(waypoints)
     check_max_items(max_items)
+    check_choice(pattern, PATTERNS, "pattern")
+    check_choice(holes, HOLES, "holes")
     surv = survey_for(camera, altitude_m, gsd_cm, front_overlap, side_overlap, allow_high)
     flight = make_flight(flight_model, speed, accel)
     tk = parse_point(takeoff, "take-off")
@@ -315,28 +330,120 @@ def plan_field(
     check_near(fld, tk_m, "the take-off", max_point_distance_m)
     check_near(fld, ld_m, "the landing", max_point_distance_m)
     cell = surv.cell_size
-    fg, choice = lay_grid(fld, surv, grid_angle, flight, connectivity=connectivity, max_cells=max_cells)
+    fg, choice = lay_grid(fld, surv, grid_angle, flight, connectivity=connectivity, max_cells=max_cells,
+                          takeoff_m=tk_m, landing_m=ld_m)
     cost = CostModel(objective="time", cell_size=cell, flight=flight, waypoints=waypoints)
-    stop = Stop(time_limit=time_limit) if time_limit else Stop()
-    ld_rc = fg.m_to_rc(ld_m)[0]
-    route = plan_route(
-        fg.grid,
-        fg.nearest_cells(tk_m),
-        fg.nearest_cells(ld_m),
-        cost,
-        planner=planner,
-        rng=seed,
-        stop=stop,
-        callback=callback,
-        landing_xy=np.array([ld_rc[1] * cell[0], -ld_rc[0] * cell[1]]),
-    )
+    zones = no_fly_zones(fld, holes)
+    route, tried = best_route(fg, cost, tk_m, ld_m, zones, pattern=pattern, planner=planner, rng=seed,
+                              time_limit=time_limit, callback=callback)
     plan = make_field_plan(
         fld, surv, fg, choice, route, cost, takeoff=tk, landing=ld, takeoff_m=tk_m, landing_m=ld_m,
-        note=note, trigger=trigger, seed=seed, started=t0, style=waypoints,
-        options={"planner": planner if isinstance(planner, str) else getattr(planner, "__name__", "custom"), "time_limit": time_limit},
+        note=note, trigger=trigger, seed=seed, started=t0, style=waypoints, holes=holes,
+        options={"planner": planner if isinstance(planner, str) else getattr(planner, "__name__", "custom"),
+                 "time_limit": time_limit, "pattern": pattern, "holes": holes, "candidates": tried},
     )
     check_items(plan.mission, max_items)
     return plan
+
+
+def check_choice(value: str, choices: tuple[str, ...], what: str) -> None:
+    if value not in choices:
+        raise InputError(f"{what} must be one of {', '.join(choices)}, not {value!r}")
+
+
+def no_fly_zones(fld: Field, holes: str = "avoid") -> list:
+    """What no leg may cross, in metres: the ``exclude`` zones, and the field's holes unless they are overflown."""
+    return (fld.holes if holes == "avoid" else []) + list(fld.no_fly)
+
+
+def flown_waypoints(fg: FieldGrid, route: Route, takeoff_m: np.ndarray, landing_m: np.ndarray, zones,
+                    style: str) -> Waypoints:
+    """The waypoints a mission flies over ``route``: detours round the no-fly ``zones``, then ``style``."""
+    flown, source = add_detours(np.vstack([takeoff_m, fg.centres_m[route.cells], landing_m]), zones)
+    inner = slice(1, len(flown) - 1)
+    visit = source[inner] - 1  # index into route.cells, or -2 for a detour point
+    is_visit = visit >= 0
+    visit_cells = np.where(is_visit, route.cells[np.maximum(visit, 0)], -1)
+    visit_photo = is_visit & route.photo[np.maximum(visit, 0)]
+    a, b = visit_cells[:-1], visit_cells[1:]
+    jump = (a >= 0) & (b >= 0) & ~(fg.grid.neighbours[np.maximum(a, 0)] == b[:, None]).any(axis=1)
+    return build_waypoints(flown[inner], visit_cells, visit_photo, jump, style)
+
+
+def mission_seconds(wps: Waypoints, takeoff_m: np.ndarray, landing_m: np.ndarray, flight) -> float:
+    """Flight time of a mission from the take-off point through ``wps`` to the landing point."""
+    return float(flight.time(np.vstack([takeoff_m, wps.xy, landing_m])))
+
+
+def best_route(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m: np.ndarray, zones, *,
+               pattern: str = "auto", planner="auto", rng: int = 0, time_limit: float | None = 30.0,
+               callback=None) -> tuple[Route, list[dict]]:
+    """The route whose mission, take-off to landing, flies fastest, and what was tried.
+
+    ``pattern="lawnmower"``: the lawnmower over the grid entered at its best
+    corner (:mod:`.lawnmower`); ``"planner"``: the planner's coverage path
+    between the cells nearest the take-off and landing points; ``"auto"``:
+    the fastest of the lawnmowers, the planner's path between the nearest
+    cells and its path between the best lawnmower's end cells (the time
+    limit shared between the two planner runs), so that no mission is
+    slower than the lawnmower over the same cells.
+    """
+    grid = fg.grid
+    cell = cost.size
+
+    def seconds(route: Route) -> float:
+        return mission_seconds(flown_waypoints(fg, route, takeoff_m, landing_m, zones, cost.waypoints),
+                               takeoff_m, landing_m, cost.flight)
+
+    ld_rc = fg.m_to_rc(landing_m)[0]
+
+    def planned(start_order, end_order, limit) -> Route:
+        stop = Stop(time_limit=limit) if limit else Stop()
+        return plan_route(grid, start_order, end_order, cost, planner=planner, rng=rng, stop=stop, callback=callback,
+                          landing_xy=np.array([ld_rc[1] * cell[0], -ld_rc[0] * cell[1]]))
+
+    def first(cell_index: int, order: np.ndarray) -> np.ndarray:
+        return np.concatenate(([cell_index], order[order != cell_index]))
+
+    candidates: list[tuple[str, Route]] = []
+    if pattern in ("auto", "lawnmower"):
+        mowers = mower_candidates(fg, cost)
+        candidates.extend(mowers)
+    runs = 1 if pattern == "planner" else (2 if pattern == "auto" else 0)
+    limit = time_limit / runs if (time_limit and runs) else time_limit
+    if runs:
+        near_start, near_end = fg.nearest_cells(takeoff_m), fg.nearest_cells(landing_m)
+        try:
+            candidates.append(("planner between the nearest cells", planned(near_start, near_end, limit)))
+        except NoPathError:
+            if pattern == "planner":
+                raise
+    if pattern == "auto":
+        best_mower = min(mowers, key=lambda c: seconds(c[1]))[1]
+        s, e = best_mower.start, best_mower.end
+        if len(candidates) == len(mowers) or (s, e) != (candidates[-1][1].start, candidates[-1][1].end):
+            try:
+                candidates.append(("planner between the lawnmower's end cells",
+                                   planned(first(s, fg.nearest_cells(takeoff_m)), first(e, fg.nearest_cells(landing_m)), limit)))
+            except NoPathError:
+                pass
+    return fastest(fg, cost, takeoff_m, landing_m, zones, candidates)
+
+
+def mower_candidates(fg: FieldGrid, cost: CostModel) -> list[tuple[str, Route]]:
+    """The lawnmower over ``fg`` from each corner, named for :func:`fastest`."""
+    return [(f"lawnmower, {r.extra['entry']}", r) for r in lawnmowers(fg.grid, cost)]
+
+
+def fastest(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m: np.ndarray, zones,
+            candidates: list[tuple[str, Route]]) -> tuple[Route, list[dict]]:
+    """The candidate route whose mission flies fastest from take-off to landing, and each one's time."""
+    timed = [(mission_seconds(flown_waypoints(fg, r, takeoff_m, landing_m, zones, cost.waypoints), takeoff_m,
+                              landing_m, cost.flight), name, r) for name, r in candidates]
+    best = min(range(len(timed)), key=lambda k: timed[k][0])
+    tried = [{"route": name, "flight_time_s": t, "planner": r.planner, "chosen": k == best}
+             for k, (t, name, r) in enumerate(timed)]
+    return timed[best][2], tried
 
 
 def check_max_items(max_items: int | None) -> None:
@@ -379,8 +486,12 @@ def field_for(field: Field | str | os.PathLike, surv: Survey, *, exclude: Iterab
 
 
 def lay_grid(fld: Field, surv: Survey, grid_angle: float | str, flight, *, connectivity: int = 8,
-             max_cells: int = MAX_CELLS) -> tuple[FieldGrid, AngleChoice | None]:
-    """The grid of :func:`plan_field`: at the given angle or the one with the shortest estimated flight."""
+             max_cells: int = MAX_CELLS, takeoff_m=None, landing_m=None) -> tuple[FieldGrid, AngleChoice | None]:
+    """The grid of :func:`plan_field`: at the given angle, or the angle and offset of the fastest lawnmower.
+
+    The search (:func:`~aerocover.field.gridding.search_grid`) times the
+    lawnmower over each grid from ``takeoff_m`` to ``landing_m``.
+    """
     cell = surv.cell_size
     if isinstance(grid_angle, str):
         if grid_angle.strip().lower() != "auto":
@@ -394,16 +505,15 @@ def lay_grid(fld: Field, surv: Survey, grid_angle: float | str, flight, *, conne
         raise InputError(
             f"the grid would need at least {math.ceil(area_cells)} cells, more than --max-cells {max_cells}; fly higher, use a coarser GSD or raise --max-cells"
         )
-    choice = None
     if isinstance(grid_angle, str):
-        choice = auto_angle(fld.utm, cell, flight=flight, connectivity=connectivity)
-        angle = choice.angle_deg
+        return search_grid(fld.utm, cell, flight=flight, takeoff_xy=takeoff_m, landing_xy=landing_m,
+                           connectivity=connectivity, projection=fld.projection, max_cells=max_cells)
     else:
         if not math.isfinite(grid_angle):
             raise InputError("grid angle must be a finite number of degrees")
         angle = float(grid_angle) % 180.0
     fg = grid_field(fld.utm, cell, angle, connectivity=connectivity, projection=fld.projection, max_cells=max_cells)
-    return fg, choice
+    return fg, None
 
 
 def make_field_plan(
@@ -425,6 +535,7 @@ def make_field_plan(
     options: dict,
     name: str | None = None,
     style: str = "compact",
+    holes: str = "avoid",
 ) -> FieldPlan:
     """The :class:`FieldPlan` of a route over ``fg``: detours round holes, the mission, coverage, warnings.
 
@@ -437,16 +548,9 @@ def make_field_plan(
     speed = cost.flight.speed
     tk_ll = tuple(float(v[0]) for v in proj.inverse([tk_m[0]], [tk_m[1]]))
     ld_ll = tuple(float(v[0]) for v in proj.inverse([ld_m[0]], [ld_m[1]]))
-    # legs that pass over a hole narrower than a cell go around it instead (transit waypoints)
-    flown, source = add_detours(np.vstack([tk_m, fg.centres_m[route.cells], ld_m]), fld.holes)
-    inner = slice(1, len(flown) - 1)
-    visit = source[inner] - 1  # index into route.cells, or -2 for a detour point
-    is_visit = visit >= 0
-    visit_cells = np.where(is_visit, route.cells[np.maximum(visit, 0)], -1)
-    visit_photo = is_visit & route.photo[np.maximum(visit, 0)]
-    a, b = visit_cells[:-1], visit_cells[1:]
-    jump = (a >= 0) & (b >= 0) & ~(fg.grid.neighbours[np.maximum(a, 0)] == b[:, None]).any(axis=1)
-    wps = build_waypoints(flown[inner], visit_cells, visit_photo, jump, style)
+    # legs that would cross a no-fly zone go around it instead (detour waypoints)
+    zones = no_fly_zones(fld, holes)
+    wps = flown_waypoints(fg, route, tk_m, ld_m, zones, style)
     lon, lat = proj.inverse(wps.xy[:, 0], wps.xy[:, 1])
     wp_ll = np.column_stack((lon, lat))
     on_cell = wps.cells >= 0
@@ -467,7 +571,7 @@ def make_field_plan(
     )
     cov = coverage(fg, fld.utm, surv.footprint_along_m, surv.footprint_across_m)
     warnings = []
-    crossing = hole_crossings(flown, fld.holes)
+    crossing = hole_crossings(np.vstack([tk_m, wps.xy, ld_m]), zones)
     if crossing:
         warnings.append(
             f"{crossing} leg(s) of the flight still pass over a no-fly hole (a take-off or landing point beside a hole?); check them on map.png"
