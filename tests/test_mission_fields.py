@@ -62,7 +62,9 @@ def _spiky_field():
 
 def test_dead_end_spikes_fly_with_transit(tmp_path):
     field = _spiky_field()
-    plan = plan_field(field, camera="phantom4rtk", altitude_m=60, grid_angle=90, planner=planner(), time_limit=5)
+    # every cell that overlaps the field: the spikes are lines of cells with dead-end tips
+    plan = plan_field(field, camera="phantom4rtk", altitude_m=60, grid_angle=90, planner=planner(), time_limit=5,
+                      cells="overlap")
     _check(plan)
     deg = plan.grid.grid.degree()
     assert (deg == 1).sum() >= 3
@@ -84,6 +86,23 @@ def test_dead_end_spikes_fly_with_transit(tmp_path):
     d = np.hypot(x[:, None] - plan.grid.centres_m[:, 0], y[:, None] - plan.grid.centres_m[:, 1])
     assert len(shots) == plan.grid.n and d.min(axis=1).max() < 0.5
     assert sorted(d.argmin(axis=1).tolist()) == list(range(plan.grid.n))
+
+
+def test_photo_cells_see_the_spikes_from_the_block():
+    # cells whose centres lie in the field: the block's photos (60 x 90 m) already see the 8 m spikes
+    field = _spiky_field()
+    plan = plan_field(field, camera="phantom4rtk", altitude_m=60, grid_angle=90, planner=planner(), time_limit=5)
+    _check(plan)
+    overlap = plan_field(field, camera="phantom4rtk", altitude_m=60, grid_angle=90, planner="construct",
+                         time_limit=2, cells="overlap")
+    assert plan.grid.n < overlap.grid.n
+    # a cell whose centre lies outside the field is there because the others' photos leave part of it unseen
+    outside = np.flatnonzero(~shapely.contains_xy(field.utm, *plan.grid.centres_m.T))
+    assert 0 < len(outside) <= 3
+    photos = plan.grid.footprints(plan.survey.footprint_along_m, plan.survey.footprint_across_m)
+    for c in outside:
+        others = shapely.union_all(np.delete(photos, c))
+        assert field.utm.difference(others).area > 1.0
 
 
 def test_field_in_two_parts():

@@ -19,7 +19,7 @@ from ..cost import FLIGHT_MODELS
 from ..errors import InputError
 from ..mission import OUTPUTS, parse_formats, plan_field, summary_text, write_outputs
 from ..mission.model import TRIGGERS
-from ..mission.pipeline import HOLES, MAX_CELLS, MAX_ITEMS, PATTERNS
+from ..mission.pipeline import CELL_RULES, HOLES, MAX_CELLS, MAX_ITEMS, PATTERNS
 from ..mission.waypoints import STYLES
 from . import add_verbosity
 from .plan_fleet import add_fleet_arguments, run_fleet_plan, wants_fleet
@@ -50,6 +50,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     g.add_argument("--allow-high", action="store_true", help="allow altitudes above 120 m")
     g.add_argument("--grid-angle", default="auto", metavar="DEG|auto", help="bearing of the flight lines, degrees from north (default auto)")
     g.add_argument("--connectivity", type=int, choices=(4, 8), default=8, help="moves between cells (default 8)")
+    g.add_argument("--cells", choices=CELL_RULES, default="photos",
+                   help="photos: cells whose centres lie in the field, and more where their photos leave part unseen (default);"
+                        " overlap: every cell that overlaps the field")
     g.add_argument("--max-cells", type=int, default=MAX_CELLS, metavar="N", help=f"refuse grids with more cells (default {MAX_CELLS})")
     f = p.add_argument_group("field")
     f.add_argument("--exclude", action="append", default=[], metavar="FILE", help="more no-fly zones (repeatable), never flown over")
@@ -166,6 +169,7 @@ def survey_options(args: argparse.Namespace, progress: "Progress | None") -> dic
         max_items=args.max_items,
         pattern=args.pattern,
         holes=args.holes,
+        cells=args.cells,
         exclude=args.exclude,
         repair=args.repair,
         callback=progress.callback if progress else None,

@@ -157,6 +157,35 @@ def _lattice_mask(local, holes_local, dx: float, dy: float, phase: tuple[float, 
     return hit, share, np.array([s0, t0])
 
 
+def _photographing_cells(local, candidates: np.ndarray, origin: np.ndarray, dx: float, dy: float,
+                         footprint: tuple[float, float], *, repair: bool = True, tol_m2: float = 0.01) -> np.ndarray:
+    """The cells of ``candidates`` (a lattice mask) whose centres lie in ``local``, and what photographs the rest.
+
+    Cells are added greedily, the one whose photo sees most of the unseen
+    part first, until the photos see the whole field (less ``tol_m2``).
+    """
+    h, w = candidates.shape
+    S, T = np.meshgrid(origin[0] + dx * np.arange(w), origin[1] - dy * np.arange(h))
+    keep = candidates & shapely.contains_xy(local, S, T)
+    if not repair:
+        return keep
+    fa, fc = footprint
+    photos = shapely.box(S - fa / 2, T - fc / 2, S + fa / 2, T + fc / 2)
+    unseen = shapely.difference(local, shapely.union_all(photos[keep])) if keep.any() else local
+    spare = candidates & ~keep
+    while unseen.area > tol_m2 and spare.any():
+        idx = np.flatnonzero(spare.ravel())
+        gain = shapely.area(shapely.intersection(photos.ravel()[idx], unseen))
+        k = int(np.argmax(gain))
+        if gain[k] <= tol_m2:
+            break
+        cell = np.unravel_index(idx[k], spare.shape)
+        keep[cell] = True
+        spare[cell] = False
+        unseen = shapely.difference(unseen, photos[cell])
+    return keep
+
+
 def grid_field(
     polygon_m: Polygon | MultiPolygon,
     cell_size: tuple[float, float],
@@ -167,6 +196,8 @@ def grid_field(
     max_cells: int | None = None,
     search_phase: bool = True,
     phase: tuple[float, float] | None = None,
+    footprint: tuple[float, float] | None = None,
+    repair: bool = True,
 ) -> FieldGrid:
     """Lay the grid of photo cells on a field in metres.
 
@@ -188,6 +219,13 @@ def grid_field(
         the shift with the fewest cells.
     phase : (along, across), optional
         The lattice's offset in fractions of a cell, instead of the search.
+    footprint : (along, across), optional
+        The photo's footprint in metres. Given, the grid keeps the cells
+        whose centres lie in the field (as a ground station's survey keeps
+        its lines and photos inside it), and then, where their photos
+        leave part of the field unseen (a sliver at an edge, a corner),
+        the cells whose photos see most of it, until every part is seen
+        (``repair``). Not given, every cell that overlaps the field.
 
     Examples
     --------
@@ -215,6 +253,8 @@ def grid_field(
     best = None
     for ph in phases:
         hit, share, o = _lattice_mask(local, holes_local, dx, dy, ph, exact=True)
+        if footprint is not None:
+            hit = _photographing_cells(local, hit, o, dx, dy, footprint, repair=repair)
         if best is None or hit.sum() < best[0].sum():
             best = (hit, share, o)
     hit, share, o = best
@@ -355,6 +395,7 @@ def search_grid(
     connectivity: int = 8,
     projection: UTMProjection | None = None,
     max_cells: int | None = None,
+    footprint: tuple[float, float] | None = None,
 ) -> tuple[FieldGrid, AngleChoice]:
     """The grid angle and lattice offset whose lawnmower flies fastest; ties go to fewer cells.
 
@@ -364,7 +405,10 @@ def search_grid(
     either side, at nine offsets (thirds of a cell). The estimate is
     :func:`lawnmower_time` from the take-off to the landing point. Ties
     within 0.5 % go to the grid with fewer cells, then to the earlier
-    candidate (the longest edges come first).
+    candidate (the longest edges come first). With ``footprint``, the
+    cells are those of :func:`grid_field`'s photo rule, the search counting
+    the cells whose centres lie in the field and the grid chosen then
+    completed where its photos would leave part of the field unseen.
     """
     seen: dict[tuple[float, float], tuple[float, int, FieldGrid]] = {}
 
@@ -372,7 +416,7 @@ def search_grid(
         key = (round(angle % 180.0, 4), phase)
         if key not in seen:
             g = grid_field(polygon_m, cell_size, angle % 180.0, connectivity=connectivity, projection=projection,
-                           max_cells=None, phase=phase)
+                           max_cells=None, phase=phase, footprint=footprint, repair=False)
             seen[key] = (lawnmower_time(g, flight, takeoff_xy, landing_xy), g.n, g)
         return seen[key]
 
@@ -398,6 +442,10 @@ def search_grid(
                 if best_key is None or better(t, seen[best_key]):
                     best_key = (round((a + da) % 180.0, 4), ph)
     seconds, cells, fg = seen[best_key]
+    if footprint is not None:
+        fg = grid_field(polygon_m, cell_size, fg.angle_deg, connectivity=connectivity, projection=projection,
+                        phase=best_key[1], footprint=footprint)
+        cells = fg.n
     if max_cells is not None and cells > max_cells:
         raise InputError(f"the grid would need {cells} cells, more than --max-cells {max_cells}; fly higher or use a coarser GSD")
     tried = tuple((a, per_angle[a][0][0], per_angle[a][0][1]) for a in angles)

@@ -331,6 +331,7 @@ def plan_fleet_field(
     max_items: int | None = MAX_ITEMS,
     pattern: str = "auto",
     holes: str = "avoid",
+    cells: str = "photos",
     exclude: Iterable[str | os.PathLike] = (),
     repair: bool = False,
     max_point_distance_m: float = MAX_POINT_DISTANCE_M,
@@ -388,7 +389,7 @@ def plan_fleet_field(
         points_m.append((tk_m, ld_m))
         notes.append(note)
     cell = surv.cell_size
-    fg, choice = lay_grid(fld, surv, grid_angle, base_flight, connectivity=connectivity, max_cells=max_cells)
+    fg, choice = lay_grid(fld, surv, grid_angle, base_flight, connectivity=connectivity, max_cells=max_cells, cells=cells)
     costs = [CostModel(objective="time", cell_size=cell, flight=f, waypoints=waypoints) for f in flights]
     pairs = _vehicle_cells(fg, points_m)
     centres = fg.centres_m

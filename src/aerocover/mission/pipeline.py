@@ -63,6 +63,7 @@ MAX_ITEMS = 650
 #: How the route is chosen (:func:`best_route`) and what is done with the field's holes.
 PATTERNS = ("auto", "lawnmower", "planner")
 HOLES = ("avoid", "overfly")
+CELL_RULES = ("photos", "overlap")
 
 #: What ``formats`` may name, and the file each writes.
 OUTPUTS = {
@@ -263,6 +264,7 @@ def plan_field(
     max_items: int | None = MAX_ITEMS,
     pattern: str = "auto",
     holes: str = "avoid",
+    cells: str = "photos",
     exclude: Iterable[str | os.PathLike] = (),
     repair: bool = False,
     max_point_distance_m: float = MAX_POINT_DISTANCE_M,
@@ -331,7 +333,7 @@ def plan_field(
     check_near(fld, ld_m, "the landing", max_point_distance_m)
     cell = surv.cell_size
     fg, choice = lay_grid(fld, surv, grid_angle, flight, connectivity=connectivity, max_cells=max_cells,
-                          takeoff_m=tk_m, landing_m=ld_m)
+                          takeoff_m=tk_m, landing_m=ld_m, cells=cells)
     cost = CostModel(objective="time", cell_size=cell, flight=flight, waypoints=waypoints)
     zones = no_fly_zones(fld, holes)
     route, tried = best_route(fg, cost, tk_m, ld_m, zones, pattern=pattern, planner=planner, rng=seed,
@@ -486,12 +488,17 @@ def field_for(field: Field | str | os.PathLike, surv: Survey, *, exclude: Iterab
 
 
 def lay_grid(fld: Field, surv: Survey, grid_angle: float | str, flight, *, connectivity: int = 8,
-             max_cells: int = MAX_CELLS, takeoff_m=None, landing_m=None) -> tuple[FieldGrid, AngleChoice | None]:
+             max_cells: int = MAX_CELLS, takeoff_m=None, landing_m=None,
+             cells: str = "photos") -> tuple[FieldGrid, AngleChoice | None]:
     """The grid of :func:`plan_field`: at the given angle, or the angle and offset of the fastest lawnmower.
 
     The search (:func:`~aerocover.field.gridding.search_grid`) times the
-    lawnmower over each grid from ``takeoff_m`` to ``landing_m``.
+    lawnmower over each grid from ``takeoff_m`` to ``landing_m``. ``cells``:
+    ``"photos"``, the cells whose centres lie in the field and those more
+    that photograph what their photos leave unseen; ``"overlap"``, every
+    cell that overlaps the field.
     """
+    check_choice(cells, CELL_RULES, "cells")
     cell = surv.cell_size
     if isinstance(grid_angle, str):
         if grid_angle.strip().lower() != "auto":
@@ -505,14 +512,17 @@ def lay_grid(fld: Field, surv: Survey, grid_angle: float | str, flight, *, conne
         raise InputError(
             f"the grid would need at least {math.ceil(area_cells)} cells, more than --max-cells {max_cells}; fly higher, use a coarser GSD or raise --max-cells"
         )
+    footprint = (surv.footprint_along_m, surv.footprint_across_m) if cells == "photos" else None
     if isinstance(grid_angle, str):
         return search_grid(fld.utm, cell, flight=flight, takeoff_xy=takeoff_m, landing_xy=landing_m,
-                           connectivity=connectivity, projection=fld.projection, max_cells=max_cells)
+                           connectivity=connectivity, projection=fld.projection, max_cells=max_cells,
+                           footprint=footprint)
     else:
         if not math.isfinite(grid_angle):
             raise InputError("grid angle must be a finite number of degrees")
         angle = float(grid_angle) % 180.0
-    fg = grid_field(fld.utm, cell, angle, connectivity=connectivity, projection=fld.projection, max_cells=max_cells)
+    fg = grid_field(fld.utm, cell, angle, connectivity=connectivity, projection=fld.projection, max_cells=max_cells,
+                    footprint=footprint)
     return fg, None
 
 
