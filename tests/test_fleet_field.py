@@ -105,15 +105,22 @@ def test_waypoints_read_back_with_pymavlink(fleet_plan, tmp_path):
 def test_endurance_from_a_fleet_file_gives_sorties(tmp_path):
     fleet_file = tmp_path / "fleet.toml"
     fleet_file.write_text(
-        f'[[vehicle]]\nname = "slow"\ntakeoff = [{SOUTH}]\nspeed = 2.0\nendurance_min = 0.5\n\n'
+        f'[[vehicle]]\nname = "slow"\ntakeoff = [{SOUTH}]\nspeed = 2.0\nendurance_min = 2.5\n\n'
         f'[[vehicle]]\nname = "fast"\ntakeoff = [{NORTH}]\nlanding = "{NORTH}"\nspeed = 8.0\n'
     )
     specs = read_fleet_file(fleet_file)
-    assert [s.name for s in specs] == ["slow", "fast"] and specs[0].endurance_s == 30.0
-    plan = plan_fleet_field(EXAMPLE, specs, altitude_m=60, planner=planner(), time_limit=10)
+    assert [s.name for s in specs] == ["slow", "fast"] and specs[0].endurance_s == 150.0
+    plan = plan_fleet_field(EXAMPLE, specs, altitude_m=25, planner=planner(), time_limit=10)
     slow, fast = plan.summary()["fleet"]["vehicles"]
-    assert slow["sorties"] >= 2 and slow["sorties"] * 30.0 >= slow["flight_time_s"]
-    assert fast["sorties"] == 1
+    assert slow["sorties"] >= 2 and fast["sorties"] == 1  # the fast one has the default 20 min
+    sorties = plan.plans[0].sorties
+    assert all(s.time_s <= 150.0 for s in sorties) and sum(s.time_s for s in sorties) > 150.0
+    shots = np.concatenate([s.waypoints.shots for s in sorties])
+    assert sorted(shots.tolist()) == list(range(plan.plans[0].grid.n))  # each of its cells photographed once
+    written = write_fleet_outputs(plan, tmp_path / "out", "waypoints,summary")
+    names = sorted(str(p.relative_to(tmp_path / "out")) for p in written)
+    assert names == sorted([f"slow/sortie{k + 1}/mission.waypoints" for k in range(len(sorties))]
+                           + ["fast/mission.waypoints", "slow/summary.json", "fast/summary.json", "summary.json"])
     assert slow["cells"] < fast["cells"]  # balanced by time: the slow vehicle gets less
     assert any("sorties" in w for w in plan.warnings)
 

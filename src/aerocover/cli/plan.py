@@ -19,7 +19,7 @@ from ..cost import FLIGHT_MODELS
 from ..errors import InputError
 from ..mission import OUTPUTS, parse_formats, plan_field, summary_text, write_outputs
 from ..mission.model import TRIGGERS
-from ..mission.pipeline import CELL_RULES, HOLES, MAX_CELLS, MAX_ITEMS, PATTERNS
+from ..mission.pipeline import CELL_RULES, ENDURANCE_MIN, HOLES, MAX_CELLS, MAX_ITEMS, PATTERNS
 from ..mission.waypoints import STYLES
 from . import add_verbosity
 from .plan_fleet import add_fleet_arguments, run_fleet_plan, wants_fleet
@@ -67,6 +67,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     pl.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     pl.add_argument("--time-limit", type=float, default=30.0, metavar="S", help="seconds per planner run (default 30)")
     pl.add_argument("--speed", type=float, default=5.0, metavar="M/S", help="cruise speed (default 5)")
+    pl.add_argument("--endurance", type=float, default=ENDURANCE_MIN, metavar="MIN",
+                    help=f"usable minutes of flight per battery, climb and descent included (default {ENDURANCE_MIN:g});"
+                         " a longer flight is cut into sorties, sortie1/, sortie2/, ...")
+    pl.add_argument("--split", action="store_true",
+                    help="cut a mission of more than --max-items into sorties flown one after the other, instead of refusing it")
     pl.add_argument("--accel", type=float, default=None, metavar="M/S2", help="acceleration for flight times (default: the flight model's)")
     pl.add_argument("--flight-model", choices=list(FLIGHT_MODELS), default="arducopter",
                     help="flight times: arducopter (fitted to ArduPilot Copter, default) or point-mass (the earlier IRIS+ model)")
@@ -170,6 +175,8 @@ def survey_options(args: argparse.Namespace, progress: "Progress | None") -> dic
         pattern=args.pattern,
         holes=args.holes,
         cells=args.cells,
+        endurance_min=args.endurance,
+        split_missions=args.split,
         exclude=args.exclude,
         repair=args.repair,
         callback=progress.callback if progress else None,
@@ -200,5 +207,9 @@ def run(args: argparse.Namespace) -> int:
         sys.stdout.write("\n")
     elif not args.quiet:
         print(summary_text(plan))
-        print(f"  files        {', '.join(OUTPUTS[k] for k in formats)} in {args.out}")
+        if len(plan.sorties) > 1:
+            tops = [OUTPUTS[k] for k in formats if k in ("png", "summary")]
+            print(f"  files        sortie1/ ... sortie{len(plan.sorties)}/ (one mission each){''.join(', ' + t for t in tops)} in {args.out}")
+        else:
+            print(f"  files        {', '.join(OUTPUTS[k] for k in formats)} in {args.out}")
     return 0

@@ -54,6 +54,7 @@ from ..field.gridding import AngleChoice, Coverage, FieldGrid, coverage
 from ..io import AtomicDir, write_text_atomic, write_with_atomic
 from ..mission.model import TRIGGERS
 from ..mission.pipeline import (
+    ENDURANCE_MIN,
     HOLES,
     MAX_CELLS,
     MAX_ITEMS,
@@ -65,6 +66,7 @@ from ..mission.pipeline import (
     check_max_items,
     check_near,
     default_point,
+    endurance_seconds,
     fastest,
     field_for,
     lay_grid,
@@ -80,7 +82,7 @@ from ..mission.route import plan_route
 from ..mission.waypoints import check_style
 from ..planners import Stop
 from .model import FleetProblem, make_fleet
-from .plan import FleetParams, _child_seeds, _Planner, search_split, sorties_needed
+from .plan import FleetParams, _child_seeds, _Planner, search_split
 from .report import split_strings
 
 #: Refinement on real flights is costly on fields (every try plans two parts).
@@ -231,7 +233,7 @@ class FleetFieldPlan:
 
     @property
     def sorties(self) -> list[int]:
-        return [sorties_needed(t, e) for t, e in zip(self.times_s, self.endurance_s)]
+        return [len(p.sorties) for p in self.plans]
 
     def vehicle_summary(self, k: int) -> dict:
         p = self.plans[k]
@@ -248,7 +250,7 @@ class FleetFieldPlan:
             "mission_length_m": p.mission_length_m(),
             "flight_time_s": p.mission_time_s(),
             "speed_m_s": p.mission.speed_m_s,
-            "endurance_s": self.endurance_s[k],
+            "endurance_s": p.endurance_s,
             "sorties": self.sorties[k],
             "takeoff": list(p.mission.takeoff),
             "landing": list(p.mission.landing),
@@ -332,6 +334,8 @@ def plan_fleet_field(
     pattern: str = "auto",
     holes: str = "avoid",
     cells: str = "photos",
+    endurance_min: float | None = ENDURANCE_MIN,
+    split_missions: bool = False,
     exclude: Iterable[str | os.PathLike] = (),
     repair: bool = False,
     max_point_distance_m: float = MAX_POINT_DISTANCE_M,
@@ -443,17 +447,16 @@ def plan_fleet_field(
             fld, surv, sub, choice, route, problem.cost, takeoff=v.takeoff, landing=v.landing or v.takeoff,
             takeoff_m=points_m[k][0], landing_m=points_m[k][1], note=notes[k], trigger=trigger, seed=seeds[k],
             started=t0, name=f"{fld.name} {names[k]}", style=waypoints, holes=holes,
+            endurance_s=v.endurance_s if v.endurance_s is not None else endurance_seconds(endurance_min),
+            max_items=max_items, split=split_missions,
             options={"planner": str(planner), "time_limit": time_limit, "vehicle": names[k], "pattern": pattern,
                      "holes": holes, "candidates": tried},
         )
-        check_items(part.mission, max_items, f"{names[k]}'s mission")
         part_warnings = [w for w in part.warnings if not w.startswith("the boundary was repaired")]
-        t = part.mission_time_s()
-        sorties = sorties_needed(t, v.endurance_s)
-        if sorties > 1:
+        if len(part.sorties) > 1:
             part_warnings.append(
-                f"{names[k]} needs {t / 60:.1f} min, more than its {v.endurance_s / 60:.1f} min endurance: "
-                f"at least {sorties} sorties"
+                f"{names[k]} flies {len(part.sorties)} sorties of at most {part.endurance_s / 60:.1f} min each"
+                f" ({part.total_time_s() / 60:.1f} min with climbs and descents)"
             )
         warnings.extend(f"{names[k]}: {w}" if not w.startswith(names[k]) else w for w in part_warnings)
         field_plans.append(dataclasses.replace(part, warnings=tuple(part_warnings)))

@@ -27,7 +27,7 @@ import json
 import math
 import os
 import time
-from dataclasses import dataclass, field as dc_field
+from dataclasses import dataclass, field as dc_field, replace
 from pathlib import Path
 from typing import Callable, Iterable, Sequence
 
@@ -47,6 +47,7 @@ from .model import TRIGGERS, Mission
 from ..errors import NoPathError
 from .lawnmower import lawnmowers
 from .route import Route, plan_route
+from .sorties import Sortie, plan_sorties
 from .waypoints import Waypoints, check_style
 from .waypoints import build as build_waypoints
 
@@ -55,6 +56,10 @@ MAX_POINT_DISTANCE_M = 3000.0
 
 #: Default limit on the number of cells of a grid.
 MAX_CELLS = 5000
+
+#: Usable minutes of flight on one battery, by default: a Phantom 4 RTK flies about 30 minutes, and a
+#: quarter of it is kept in reserve.
+ENDURANCE_MIN = 20.0
 
 #: Mission items an autopilot stores by default: ArduPilot Copter accepts 650 and refuses 651
 #: (MAV_MISSION_NO_SPACE, measured in SITL), home included.
@@ -92,6 +97,9 @@ class FieldPlan:
     takeoff_m: np.ndarray
     landing_m: np.ndarray
     waypoints: Waypoints
+    sorties: tuple[Sortie, ...]
+    sortie_missions: tuple[Mission, ...]
+    endurance_s: float | None
     takeoff_note: str
     seed: int
     runtime: float
@@ -109,8 +117,15 @@ class FieldPlan:
         return np.vstack([self.takeoff_m, self.waypoints.xy, self.landing_m])
 
     def mission_time_s(self) -> float:
-        """Estimated horizontal flight time from take-off point to landing point (climb and descent not counted)."""
-        return self.cost.flight.time(self.mission_points_m)
+        """Estimated horizontal flight time from take-off point to landing point, over every sortie (climbs and descents not counted)."""
+        if len(self.sorties) == 1:
+            return float(self.cost.flight.time(self.mission_points_m))
+        return float(sum(self.cost.flight.time(np.vstack([self.takeoff_m, s.waypoints.xy, self.landing_m]))
+                         for s in self.sorties))
+
+    def total_time_s(self) -> float:
+        """Estimated flight time of every sortie, climbs and descents included."""
+        return float(sum(s.time_s for s in self.sorties))
 
     def mission_length_m(self) -> float:
         p = self.mission_points_m
@@ -179,7 +194,17 @@ class FieldPlan:
                 "trigger": self.mission.trigger,
                 "length_m": self.mission_length_m(),
                 "flight_time_s": self.mission_time_s(),
-                "items": self.mission.item_count,
+                "items": max(m.item_count for m in self.sortie_missions),
+                "total_time_s": self.total_time_s(),
+                "endurance_min": None if self.endurance_s is None else self.endurance_s / 60.0,
+                "endurance_note": "usable flight per battery, climb and descent included; the battery's own reserve"
+                                  " comes on top (20 min usable of a Phantom 4 RTK's 30 keeps a third in reserve)",
+                "reserve_min": None if self.endurance_s is None else (self.endurance_s - max(s.time_s for s in self.sorties)) / 60.0,
+                "sorties": [
+                    {"sortie": k + 1, "folder": f"sortie{k + 1}" if len(self.sorties) > 1 else ".", "time_s": s.time_s,
+                     "items": m.item_count, "photos": m.photos, "waypoints": len(s.waypoints)}
+                    for k, (s, m) in enumerate(zip(self.sorties, self.sortie_missions))
+                ],
             },
             "planner": {
                 "name": r.planner,
@@ -265,6 +290,8 @@ def plan_field(
     pattern: str = "auto",
     holes: str = "avoid",
     cells: str = "photos",
+    endurance_min: float | None = ENDURANCE_MIN,
+    split_missions: bool = False,
     exclude: Iterable[str | os.PathLike] = (),
     repair: bool = False,
     max_point_distance_m: float = MAX_POINT_DISTANCE_M,
@@ -341,11 +368,21 @@ def plan_field(
     plan = make_field_plan(
         fld, surv, fg, choice, route, cost, takeoff=tk, landing=ld, takeoff_m=tk_m, landing_m=ld_m,
         note=note, trigger=trigger, seed=seed, started=t0, style=waypoints, holes=holes,
+        endurance_s=endurance_seconds(endurance_min), max_items=max_items, split=split_missions,
         options={"planner": planner if isinstance(planner, str) else getattr(planner, "__name__", "custom"),
                  "time_limit": time_limit, "pattern": pattern, "holes": holes, "candidates": tried},
     )
-    check_items(plan.mission, max_items)
     return plan
+
+
+def endurance_seconds(endurance_min: float | None) -> float | None:
+    """Seconds of usable flight per battery from ``--endurance`` minutes, checked (``None``: no limit)."""
+    if endurance_min is None:
+        return None
+    if isinstance(endurance_min, bool) or not (isinstance(endurance_min, (int, float)) and math.isfinite(endurance_min)
+                                              and endurance_min > 0):
+        raise InputError(f"--endurance must be positive minutes, not {endurance_min!r}")
+    return float(endurance_min) * 60.0
 
 
 def check_choice(value: str, choices: tuple[str, ...], what: str) -> None:
@@ -546,12 +583,19 @@ def make_field_plan(
     name: str | None = None,
     style: str = "compact",
     holes: str = "avoid",
+    endurance_s: float | None = None,
+    max_items: int | None = None,
+    split: bool = False,
 ) -> FieldPlan:
     """The :class:`FieldPlan` of a route over ``fg``: detours round holes, the mission, coverage, warnings.
 
     ``takeoff``/``landing`` are the lon/lat the user gave (``None``: from
     the metres); the speed is ``cost.flight.speed``. A fleet calls this once
-    per vehicle with the vehicle's part of the grid.
+    per vehicle with the vehicle's part of the grid. A flight longer than
+    ``endurance_s`` (climb and descent included) is cut into sorties
+    (:func:`~.sorties.plan_sorties`), and with ``split`` one of more than
+    ``max_items`` mission items too; a mission or sortie that is still over
+    ``max_items`` is refused.
     """
     proj = fld.projection
     tk, ld, tk_m, ld_m = takeoff, landing, takeoff_m, landing_m
@@ -561,24 +605,45 @@ def make_field_plan(
     # legs that would cross a no-fly zone go around it instead (detour waypoints)
     zones = no_fly_zones(fld, holes)
     wps = flown_waypoints(fg, route, tk_m, ld_m, zones, style)
-    lon, lat = proj.inverse(wps.xy[:, 0], wps.xy[:, 1])
-    wp_ll = np.column_stack((lon, lat))
-    on_cell = wps.cells >= 0
-    wp_ll[on_cell] = fg.lonlat[wps.cells[on_cell]]  # cell centres exactly as gridded
-    mission = Mission(
-        name=name or fld.name,
-        takeoff=tk_ll if tk is None else tk,
-        landing=ld_ll if ld is None else ld,
-        altitude_m=surv.altitude_m,
-        speed_m_s=speed,
-        lonlat=wp_ll,
-        cells=wps.cells,
-        action=wps.action,
-        step_m=wps.step_m / proj.scale(*fg.lonlat[wps.shots[0]]) if len(wps.shots) else wps.step_m,  # on the ground
-        shots_lonlat=fg.lonlat[wps.shots],
-        trigger=trigger,
-        style=style,
-    )
+
+    def mission_of(w: Waypoints, label: str) -> Mission:
+        lon, lat = proj.inverse(w.xy[:, 0], w.xy[:, 1])
+        wp_ll = np.column_stack((lon, lat))
+        on_cell = w.cells >= 0
+        wp_ll[on_cell] = fg.lonlat[w.cells[on_cell]]  # cell centres exactly as gridded
+        scale = proj.scale(*fg.lonlat[wps.shots[0]]) if len(wps.shots) else 1.0
+        return Mission(
+            name=label,
+            takeoff=tk_ll if tk is None else tk,
+            landing=ld_ll if ld is None else ld,
+            altitude_m=surv.altitude_m,
+            speed_m_s=speed,
+            lonlat=wp_ll,
+            cells=w.cells,
+            action=w.action,
+            step_m=w.step_m / scale,  # on the ground
+            shots_lonlat=fg.lonlat[w.shots],
+            trigger=trigger,
+            style=style,
+        )
+
+    label = name or fld.name
+    mission = mission_of(wps, label)
+    def cut(limit_items):
+        return tuple(plan_sorties(wps, tk_m, ld_m, cost.flight, altitude_m=surv.altitude_m, endurance_s=endurance_s,
+                                  max_items=limit_items, holes=zones))
+
+    # over the endurance, every sortie is also kept within the items; within it, a mission over the items is cut
+    # only where asked (split), else refused
+    sorties = cut(max_items if split else None)
+    if len(sorties) > 1 and not split and max_items is not None and max(s.items for s in sorties) > max_items:
+        sorties = cut(max_items)
+    if len(sorties) == 1:
+        sortie_missions = (mission,)
+    else:
+        sortie_missions = tuple(mission_of(s.waypoints, f"{label} sortie {k + 1}") for k, s in enumerate(sorties))
+    for k, m in enumerate(sortie_missions):
+        check_items(m, max_items, f"{label}'s mission" if len(sorties) == 1 else f"{label}'s sortie {k + 1}")
     cov = coverage(fg, fld.utm, surv.footprint_along_m, surv.footprint_across_m)
     warnings = []
     crossing = hole_crossings(np.vstack([tk_m, wps.xy, ld_m]), zones)
@@ -600,6 +665,9 @@ def make_field_plan(
         takeoff_m=tk_m,
         landing_m=ld_m,
         waypoints=wps,
+        sorties=sorties,
+        sortie_missions=sortie_missions,
+        endurance_s=endurance_s,
         takeoff_note=note,
         seed=seed,
         runtime=time.perf_counter() - started,
@@ -653,6 +721,8 @@ def write_outputs(plan: FieldPlan, out: str | os.PathLike, formats: Iterable[str
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise InputError(f"{out}: exists and is not a folder")
+    if len(plan.sorties) > 1:
+        return _write_sorties(plan, out, fmts, geofence=geofence)
     from . import geojson, kml, mapfig, qgc, table, wpl
 
     texts = {}
@@ -680,6 +750,31 @@ def write_outputs(plan: FieldPlan, out: str | os.PathLike, formats: Iterable[str
     return written
 
 
+def sortie_plan(plan: FieldPlan, k: int) -> FieldPlan:
+    """Sortie ``k`` of a plan as a plan of its own, whose files are those of that sortie's mission."""
+    s, m = plan.sorties[k], plan.sortie_missions[k]
+    return replace(plan, mission=m, waypoints=s.waypoints, sorties=(s,), sortie_missions=(m,))
+
+
+def _write_sorties(plan: FieldPlan, out: Path, fmts: list[str], *, geofence: bool) -> list[Path]:
+    """``sortie1/``, ``sortie2/``, ... with each sortie's mission files; the map and summary of the whole."""
+    from . import mapfig
+
+    written = []
+    per_sortie = [f for f in fmts if f != "summary"]
+    with AtomicDir(out) as stage:
+        for k in range(len(plan.sorties)):
+            for path in write_outputs(sortie_plan(plan, k), stage / f"sortie{k + 1}", per_sortie, geofence=geofence):
+                written.append(out / path.relative_to(stage))
+        if "summary" in fmts:
+            write_text_atomic(stage / OUTPUTS["summary"], json.dumps(plan.summary(), indent=1) + "\n")
+            written.append(out / OUTPUTS["summary"])
+        if "png" in fmts:
+            write_with_atomic(stage / OUTPUTS["png"], lambda p: mapfig.save_map(plan, p))
+            written.append(out / OUTPUTS["png"])
+    return written
+
+
 def summary_text(plan: FieldPlan) -> str:
     """The printed summary of a plan."""
     s = plan.summary()
@@ -699,9 +794,17 @@ def summary_text(plan: FieldPlan) -> str:
         lines.append(f"  why transit  {r['transit_reason']}")
     lines += [
         f"  path         {p['length_m']:.0f} m over the cells, {p['turns']} turns ({angles} deg)",
-        f"  flight time  {m['flight_time_s'] / 60:.1f} min estimated at {m['speed_m_s']:g} m/s ({m['length_m']:.0f} m from take-off to landing)",
+        f"  flight time  {m['flight_time_s'] / 60:.1f} min estimated at {m['speed_m_s']:g} m/s ({m['length_m']:.0f} m from take-off to landing),"
+        f" {m['total_time_s'] / 60:.1f} min with climbs and descents",
         f"  ends         start cell {r['start_rc']}, end cell {r['end_rc']}: {r['end_choice']}",
         f"  planner      {pl['name']} ({pl['status']}), objective {pl['objective']}, seed {pl['seed']}; {s['runtime_s']:.2f} s in all",
     ]
+    if m["endurance_min"] is not None:
+        n = len(m["sorties"])
+        lines.append(
+            f"  batteries    {n} sortie{'s' if n > 1 else ''} of at most {m['endurance_min']:g} min"
+            f" ({m['reserve_min']:.1f} min to spare on the longest)"
+            + (": " + ", ".join(f"{q['folder']}/ {q['time_s'] / 60:.1f} min, {q['items']} items" for q in m["sorties"]) if n > 1 else "")
+        )
     lines += [f"  warning      {w}" for w in s["warnings"]]
     return "\n".join(lines)
