@@ -36,7 +36,8 @@ def camera_replay(loader) -> tuple[np.ndarray, np.ndarray]:
 
     ``IMAGE_START_CAPTURE`` and ``DO_DIGICAM_CONTROL`` shoot once at the
     waypoint before them; ``DO_SET_CAM_TRIGG_DIST(d, 0, 1)`` (206) shoots there
-    and then every ``d`` metres along the flight (ground distance) until the
+    (with ``d, 0, 0``: no shot there) and then every ``d`` metres along the
+    flight (ground distance) until the
     next ``206``; the waypoint is reached, and its command
     run, 2 m early (WPNAV_RADIUS), so a distance shot due at the waypoint is
     the command's.
@@ -61,7 +62,8 @@ def camera_replay(loader) -> tuple[np.ndarray, np.ndarray]:
         elif it.command in (2000, 203):
             shots.append(wps[-1])
         elif it.command == 206:
-            assert it.param2 == 0 and it.param3 == 1  # shutter default, shoot now
-            shots.append(wps[-1])
+            assert it.param2 == 0 and it.param3 in (0, 1)  # shutter default; shoot now or not
+            if it.param3 == 1:
+                shots.append(wps[-1])
             step, travelled = float(it.param1), 0.0
     return np.array(wps), np.array(shots)

@@ -42,6 +42,9 @@ from .projection import UTMProjection
 #: A cell must share at least this fraction of its area with the field (touching is not overlapping).
 MIN_OVERLAP = 1e-6
 
+#: No cell centre within this many metres of a hole.
+HOLE_CLEARANCE_M = 1.0
+
 
 @dataclass(frozen=True, eq=False)
 class FieldGrid:
@@ -152,8 +155,9 @@ def _lattice_mask(local, holes_local, dx: float, dy: float, phase: tuple[float, 
             share[edge] = shapely.area(shapely.intersection(boxes[edge], local)) / (dx * dy)
         hit = share > MIN_OVERLAP
     if holes_local is not None and hit.any():
+        # no waypoint in a hole nor on its edge: a leg from there could not go round it
         shapely.prepare(holes_local)
-        hit &= ~shapely.contains_xy(holes_local, S, T)
+        hit &= ~shapely.dwithin(holes_local, shapely.points(S, T), HOLE_CLEARANCE_M)
     return hit, share, np.array([s0, t0])
 
 
