@@ -442,13 +442,14 @@ def plan_fleet_field(
         candidates = [] if pattern == "lawnmower" else [("planner's path over the vehicle's part", route)]
         if pattern != "planner":
             candidates += mower_candidates(sub, problem.cost)
-        route, tried = fastest(sub, problem.cost, *points_m[k], no_fly_zones(fld, holes), candidates)
+        batteries = dict(altitude_m=surv.altitude_m, max_items=max_items, split=split_missions,
+                         endurance_s=v.endurance_s if v.endurance_s is not None else endurance_seconds(endurance_min))
+        route, tried = fastest(sub, problem.cost, *points_m[k], no_fly_zones(fld, holes), candidates, batteries)
         part = make_field_plan(
             fld, surv, sub, choice, route, problem.cost, takeoff=v.takeoff, landing=v.landing or v.takeoff,
             takeoff_m=points_m[k][0], landing_m=points_m[k][1], note=notes[k], trigger=trigger, seed=seeds[k],
             started=t0, name=f"{fld.name} {names[k]}", style=waypoints, holes=holes,
-            endurance_s=v.endurance_s if v.endurance_s is not None else endurance_seconds(endurance_min),
-            max_items=max_items, split=split_missions,
+            endurance_s=batteries["endurance_s"], max_items=max_items, split=split_missions,
             options={"planner": str(planner), "time_limit": time_limit, "vehicle": names[k], "pattern": pattern,
                      "holes": holes, "candidates": tried},
         )

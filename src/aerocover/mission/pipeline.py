@@ -118,10 +118,7 @@ class FieldPlan:
 
     def mission_time_s(self) -> float:
         """Estimated horizontal flight time from take-off point to landing point, over every sortie (climbs and descents not counted)."""
-        if len(self.sorties) == 1:
-            return float(self.cost.flight.time(self.mission_points_m))
-        return float(sum(self.cost.flight.time(np.vstack([self.takeoff_m, s.waypoints.xy, self.landing_m]))
-                         for s in self.sorties))
+        return sorties_seconds(self.sorties, self.takeoff_m, self.landing_m, self.cost.flight)
 
     def total_time_s(self) -> float:
         """Estimated flight time of every sortie, climbs and descents included."""
@@ -363,12 +360,14 @@ def plan_field(
                           takeoff_m=tk_m, landing_m=ld_m, cells=cells)
     cost = CostModel(objective="time", cell_size=cell, flight=flight, waypoints=waypoints)
     zones = no_fly_zones(fld, holes)
+    batteries = dict(altitude_m=surv.altitude_m, endurance_s=endurance_seconds(endurance_min), max_items=max_items,
+                     split=split_missions)
     route, tried = best_route(fg, cost, tk_m, ld_m, zones, pattern=pattern, planner=planner, rng=seed,
-                              time_limit=time_limit, callback=callback)
+                              time_limit=time_limit, callback=callback, batteries=batteries)
     plan = make_field_plan(
         fld, surv, fg, choice, route, cost, takeoff=tk, landing=ld, takeoff_m=tk_m, landing_m=ld_m,
         note=note, trigger=trigger, seed=seed, started=t0, style=waypoints, holes=holes,
-        endurance_s=endurance_seconds(endurance_min), max_items=max_items, split=split_missions,
+        endurance_s=batteries["endurance_s"], max_items=max_items, split=split_missions,
         options={"planner": planner if isinstance(planner, str) else getattr(planner, "__name__", "custom"),
                  "time_limit": time_limit, "pattern": pattern, "holes": holes, "candidates": tried},
     )
@@ -414,9 +413,32 @@ def mission_seconds(wps: Waypoints, takeoff_m: np.ndarray, landing_m: np.ndarray
     return float(flight.time(np.vstack([takeoff_m, wps.xy, landing_m])))
 
 
+def cut_sorties(wps: Waypoints, takeoff_m: np.ndarray, landing_m: np.ndarray, flight, *, altitude_m: float,
+                endurance_s: float | None, max_items: int | None, split: bool = False, zones=()) -> tuple[Sortie, ...]:
+    """The sorties a mission is flown in (:func:`~.sorties.plan_sorties`): one, unless a battery or the items say otherwise.
+
+    Over the endurance, every sortie is kept within the items too; within
+    it, a mission over the items is cut only where asked (``split``), and
+    otherwise left whole for :func:`check_items` to refuse.
+    """
+    def cut(limit_items):
+        return tuple(plan_sorties(wps, takeoff_m, landing_m, flight, altitude_m=altitude_m, endurance_s=endurance_s,
+                                  max_items=limit_items, holes=zones))
+
+    sorties = cut(max_items if split else None)
+    if len(sorties) > 1 and not split and max_items is not None and max(s.items for s in sorties) > max_items:
+        sorties = cut(max_items)
+    return sorties
+
+
+def sorties_seconds(sorties, takeoff_m: np.ndarray, landing_m: np.ndarray, flight) -> float:
+    """Horizontal flight time of every sortie, from the take-off point to the landing point each."""
+    return float(sum(flight.time(np.vstack([takeoff_m, s.waypoints.xy, landing_m])) for s in sorties))
+
+
 def best_route(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m: np.ndarray, zones, *,
                pattern: str = "auto", planner="auto", rng: int = 0, time_limit: float | None = 30.0,
-               callback=None) -> tuple[Route, list[dict]]:
+               callback=None, batteries: dict | None = None) -> tuple[Route, list[dict]]:
     """The route whose mission, take-off to landing, flies fastest, and what was tried.
 
     ``pattern="lawnmower"``: the lawnmower over the grid entered at its best
@@ -425,7 +447,8 @@ def best_route(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m:
     the fastest of the lawnmowers, the planner's path between the nearest
     cells and its path between the best lawnmower's end cells (the time
     limit shared between the two planner runs), so that no mission is
-    slower than the lawnmower over the same cells.
+    slower than the lawnmower over the same cells. ``batteries``: see
+    :func:`fastest`.
     """
     grid = fg.grid
     cell = cost.size
@@ -466,7 +489,7 @@ def best_route(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m:
                                    planned(first(s, fg.nearest_cells(takeoff_m)), first(e, fg.nearest_cells(landing_m)), limit)))
             except NoPathError:
                 pass
-    return fastest(fg, cost, takeoff_m, landing_m, zones, candidates)
+    return fastest(fg, cost, takeoff_m, landing_m, zones, candidates, batteries)
 
 
 def mower_candidates(fg: FieldGrid, cost: CostModel) -> list[tuple[str, Route]]:
@@ -475,10 +498,23 @@ def mower_candidates(fg: FieldGrid, cost: CostModel) -> list[tuple[str, Route]]:
 
 
 def fastest(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m: np.ndarray, zones,
-            candidates: list[tuple[str, Route]]) -> tuple[Route, list[dict]]:
-    """The candidate route whose mission flies fastest from take-off to landing, and each one's time."""
-    timed = [(mission_seconds(flown_waypoints(fg, r, takeoff_m, landing_m, zones, cost.waypoints), takeoff_m,
-                              landing_m, cost.flight), name, r) for name, r in candidates]
+            candidates: list[tuple[str, Route]], batteries: dict | None = None) -> tuple[Route, list[dict]]:
+    """The candidate route whose mission flies fastest from take-off to landing, and each one's time.
+
+    With ``batteries`` (the keywords of :func:`cut_sorties` after the
+    flight), each is timed as flown in its sorties, transits included.
+    """
+    def seconds(route: Route) -> float:
+        wps = flown_waypoints(fg, route, takeoff_m, landing_m, zones, cost.waypoints)
+        if batteries is None:
+            return mission_seconds(wps, takeoff_m, landing_m, cost.flight)
+        try:
+            sorties = cut_sorties(wps, takeoff_m, landing_m, cost.flight, zones=zones, **batteries)
+        except InputError:
+            return math.inf  # no sorties fit: another candidate may, else the chosen one says why
+        return sorties_seconds(sorties, takeoff_m, landing_m, cost.flight)
+
+    timed = [(seconds(r), name, r) for name, r in candidates]
     best = min(range(len(timed)), key=lambda k: timed[k][0])
     tried = [{"route": name, "flight_time_s": t, "planner": r.planner, "chosen": k == best}
              for k, (t, name, r) in enumerate(timed)]
@@ -629,15 +665,8 @@ def make_field_plan(
 
     label = name or fld.name
     mission = mission_of(wps, label)
-    def cut(limit_items):
-        return tuple(plan_sorties(wps, tk_m, ld_m, cost.flight, altitude_m=surv.altitude_m, endurance_s=endurance_s,
-                                  max_items=limit_items, holes=zones))
-
-    # over the endurance, every sortie is also kept within the items; within it, a mission over the items is cut
-    # only where asked (split), else refused
-    sorties = cut(max_items if split else None)
-    if len(sorties) > 1 and not split and max_items is not None and max(s.items for s in sorties) > max_items:
-        sorties = cut(max_items)
+    sorties = cut_sorties(wps, tk_m, ld_m, cost.flight, altitude_m=surv.altitude_m, endurance_s=endurance_s,
+                          max_items=max_items, split=split, zones=zones)
     if len(sorties) == 1:
         sortie_missions = (mission,)
     else:
