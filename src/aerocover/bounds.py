@@ -56,6 +56,7 @@ from scipy import sparse
 from scipy.optimize import Bounds, LinearConstraint, linprog, milp
 
 from .grid import Grid
+from .stopping import solving
 
 #: Orientations as a forward direction code: E (rows), S (columns), SE, SW.
 ORIENTATIONS_8 = (0, 6, 7, 5)
@@ -403,7 +404,8 @@ def _integer_cycle_bound(prog: CycleCoverProgramme, time_limit: float) -> float:
     solver.parameters.max_deterministic_time = CC_IP_WORK
     solver.parameters.max_time_in_seconds = max(min(time_limit, 5 * CC_IP_WORK), 0.01)
     solver.parameters.linearization_level = 2
-    code = solver.Solve(model)
+    with solving(solver):
+        code = solver.Solve(model)
     return float(solver.BestObjectiveBound()) if code in (cp_model.OPTIMAL, cp_model.FEASIBLE) else 0.0
 
 

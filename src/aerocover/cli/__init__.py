@@ -13,9 +13,15 @@ import importlib
 import logging
 import os
 import re
+import signal
+import socket
 import sys
+import threading
+from contextlib import contextmanager
 
 from ..errors import AerocoverError, InputError, NoPathError
+from ..stopping import reset as allow_searches
+from ..stopping import stop_all, wait_all
 
 #: Subcommand modules, in the order ``aerocover --help`` lists them.
 COMMANDS = ["solve", "cameras", "plan"]
@@ -106,8 +112,83 @@ def _setup_logging(args: argparse.Namespace) -> None:
     logging.basicConfig(level=level, format="aerocover: %(message)s", stream=sys.stderr)
 
 
+class Interrupted(BaseException):
+    """SIGINT or SIGTERM arrived: every search is being stopped."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+#: Exit codes of a run stopped by a signal: 128 + the signal's number, as shells report it.
+SIGNAL_EXIT = {signal.SIGINT: 130, signal.SIGTERM: 143}
+
+
+@contextmanager
+def stop_on_signals():
+    """While planning: SIGINT and SIGTERM stop every CP-SAT search at once and raise :class:`Interrupted`.
+
+    Python runs a signal handler only between bytecodes of the main thread,
+    which may be inside a long CP-SAT search; the signal's wake-up byte
+    reaches a watcher thread at once, and it stops the searches, so that the
+    main thread comes back and the handler raises. Outside the main thread
+    (an embedding program) nothing is installed.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    reader, writer = socket.socketpair()
+    writer.setblocking(False)
+
+    def watch() -> None:
+        while True:
+            try:
+                data = reader.recv(16)
+            except OSError:
+                return
+            if not data:
+                return
+            stop_all()
+            wait_all(timeout=60.0)  # again and again, until the main thread is back and raises
+
+    def handler(signum, frame):
+        stop_all()
+        raise Interrupted(signum)
+
+    old = {s: signal.signal(s, handler) for s in SIGNAL_EXIT}
+    old_fd = signal.set_wakeup_fd(writer.fileno(), warn_on_full_buffer=False)
+    watcher = threading.Thread(target=watch, name="aerocover-signals", daemon=True)
+    watcher.start()
+    try:
+        yield
+    finally:
+        signal.set_wakeup_fd(old_fd)
+        for s, h in old.items():
+            signal.signal(s, h)
+        writer.close()
+        reader.close()
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``aerocover`` console script."""
+    """Entry point of the ``aerocover`` console script.
+
+    Exit codes: 0 done, 2 bad input, 3 no coverage path, 130 interrupted
+    (SIGINT, Ctrl-C), 143 terminated (SIGTERM); interrupted runs write nothing.
+    """
+    allow_searches()
+    try:
+        with stop_on_signals():
+            return _main(argv)
+    except (KeyboardInterrupt, Interrupted) as e:
+        stop_all()
+        wait_all()
+        signum = getattr(e, "signum", signal.SIGINT)
+        what = "interrupted" if signum == signal.SIGINT else "terminated"
+        print(f"aerocover: {what}; the searches were stopped and nothing was written", file=sys.stderr)
+        return SIGNAL_EXIT.get(signum, 130)
+
+
+def _main(argv: list[str] | None) -> int:
     try:
         parser = build_parser()
         args = parser.parse_args(join_point_values(sys.argv[1:] if argv is None else list(argv)))
@@ -127,9 +208,6 @@ def main(argv: list[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 0
-    except KeyboardInterrupt:
-        print("aerocover: interrupted; nothing was written", file=sys.stderr)
-        return 130
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -44,6 +44,7 @@ from . import register
 from .base import Callback, History, Result, Stop, make_result
 from .construct import construct_paths, restart_deadline, surrogate_cost
 from .improve import LnsParams, improve
+from ..stopping import solving
 
 
 @dataclass(frozen=True)
@@ -160,7 +161,8 @@ class _CpSat:
 
     def run(self) -> None:
         try:
-            self.code = self.solver.Solve(self.cm.model, self._watch)
+            with solving(self.solver):
+                self.code = self.solver.Solve(self.cm.model, self._watch)
         except BaseException as e:  # re-raised in the caller's thread by outcome()
             self.error = e
 

@@ -42,6 +42,7 @@ from ..grid import DIRECTIONS
 from ..problem import Problem, diagnose
 from . import register
 from .base import Result, Stop, make_result
+from ..stopping import solving
 
 #: Sweep axes as a direction code: rows (E-W), columns (N-S), the diagonals.
 AXES_8 = (0, 2, 1, 3)
@@ -398,7 +399,8 @@ def _cp_sat_path(problem: Problem, deadline: float) -> np.ndarray | None:
     solver = cp_model.CpSolver()
     solver.parameters.num_workers = 8
     solver.parameters.max_time_in_seconds = max(1.0, min(30.0, deadline - time.perf_counter()))
-    code = solver.Solve(cm.model)
+    with solving(solver):
+        code = solver.Solve(cm.model)
     if code == cp_model.INFEASIBLE:
         raise NoPathError(INFEASIBLE_REASON, proven=True)
     if code not in (cp_model.OPTIMAL, cp_model.FEASIBLE):

@@ -59,6 +59,7 @@ from ..grid import move_codes
 from ..problem import Problem
 from . import register
 from .base import Callback, Result, Stop, make_result
+from ..stopping import solving
 
 #: How many integer units one unit of objective is worth in the model.
 SCALE = 1000
@@ -500,7 +501,8 @@ def plan_exact(
     # the model leaves out the paper's constant K2, which the reported J includes
     offset = problem.cost.k2 if problem.cost.objective == "weighted" else 0.0
     progress = _Progress(callback, cm.objective_scale, stop.target, offset)
-    code = solver.Solve(cm.model, progress)
+    with solving(solver):
+        code = solver.Solve(cm.model, progress)
     if code == cp_model.INFEASIBLE:
         raise NoPathError(INFEASIBLE_REASON, proven=True)
     if code not in (cp_model.OPTIMAL, cp_model.FEASIBLE):

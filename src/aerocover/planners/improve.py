@@ -55,6 +55,7 @@ from . import register
 from .base import Callback, History, Result, Stop, make_result
 from .construct import ConstructParams, construct_paths, restart_deadline, surrogate_cost
 from .exact import FREE, NO_HEADING, SCALE, circuit_with_turns, heading_change, hint_path
+from ..stopping import solving
 
 
 
@@ -336,7 +337,8 @@ def improve(
             # 36-cell windows proven in 0.17 s without it, 1.2 s with it)
             solver.parameters.cp_model_presolve = False
         solver.parameters.random_seed = seed
-        return base, win, solver, solver.Solve(win.model)
+        with solving(solver):
+            return base, win, solver, solver.Solve(win.model)
 
     def stopping() -> bool:
         return (time.perf_counter() >= deadline

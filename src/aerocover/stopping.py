@@ -1,0 +1,81 @@
+"""Stopping every CP-SAT search at once: on Ctrl-C, SIGTERM, or a caller that gives up.
+
+The planners run CP-SAT in the main thread and in threads of their own (the
+exact search beside LNS in ``auto``, two LNS windows at a time). An
+interrupted program must not leave a search running while the interpreter
+shuts down: its callbacks into Python then abort the process (``terminate
+called after throwing an instance of 'std::bad_function_call'``). Every
+search registers its solver here while it runs (:func:`solving`);
+:func:`stop_all` asks each to stop, and :func:`wait_all` waits until none
+is left.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from contextlib import contextmanager
+
+_LOCK = threading.Lock()
+_SOLVERS: dict[int, object] = {}
+_STOPPED = threading.Event()
+
+
+@contextmanager
+def solving(solver):
+    """Register ``solver`` (a ``cp_model.CpSolver``) while its search runs.
+
+    A search that would start after :func:`stop_all` gets no time at all:
+    CP-SAT forgets a ``StopSearch`` that comes before ``Solve``. CP-SAT's
+    own SIGINT handler is turned off: while a search runs it would take
+    Ctrl-C for itself, stop that one search and let the program go on.
+    """
+    solver.parameters.catch_sigint_signal = False
+    with _LOCK:
+        if _STOPPED.is_set():
+            solver.parameters.max_time_in_seconds = 0.0
+        _SOLVERS[id(solver)] = solver
+    try:
+        yield solver
+    finally:
+        with _LOCK:
+            _SOLVERS.pop(id(solver), None)
+
+
+def stop_all() -> None:
+    """Ask every running search to stop, and every later one to stop at once."""
+    with _LOCK:
+        _STOPPED.set()
+        solvers = list(_SOLVERS.values())
+    for s in solvers:
+        s.StopSearch()
+
+
+def wait_all(timeout: float = 10.0) -> bool:
+    """Stop the searches again and again until none runs (at most ``timeout`` seconds); whether none is left.
+
+    A solver registered a moment before its ``Solve`` began missed the
+    first ``StopSearch``; the next one reaches it.
+    """
+    end = time.monotonic() + timeout
+    while True:
+        with _LOCK:
+            solvers = list(_SOLVERS.values())
+        if not solvers:
+            return True
+        if time.monotonic() >= end:
+            return False
+        for s in solvers:
+            s.StopSearch()
+        time.sleep(0.02)
+
+
+def running() -> int:
+    """How many searches run now."""
+    with _LOCK:
+        return len(_SOLVERS)
+
+
+def reset() -> None:
+    """Let searches run again after :func:`stop_all` (a long-lived process that goes on)."""
+    _STOPPED.clear()

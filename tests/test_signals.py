@@ -1,0 +1,41 @@
+"""Ctrl-C and SIGTERM in the middle of a CP-SAT search: stopped cleanly, one line, nothing written."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from fieldplan_support import DATA
+
+FIELD = DATA / "fr_vineyard_rpg2022_346.geojson"  # 120 cells: auto runs CP-SAT in a thread beside LNS
+
+
+@pytest.mark.parametrize("signum, code, word", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")])
+def test_signal_mid_search_stops_cleanly(tmp_path, signum, code, word):
+    out = tmp_path / "m"
+    cmd = [sys.executable, "-m", "aerocover", "plan", str(FIELD), "--out", str(out), "--time-limit", "120",
+           "--progress", "always"]
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.PIPE, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    seen = b""
+    start = time.monotonic()
+    # the progress bar shows once planning has run for a second: the searches are under way
+    while b"planning" not in seen and time.monotonic() - start < 60:
+        chunk = os.read(proc.stderr.fileno(), 256)
+        if not chunk:
+            break
+        seen += chunk
+    assert b"planning" in seen, seen.decode(errors="replace")
+    time.sleep(1.5)
+    sent = time.monotonic()
+    proc.send_signal(signum)
+    _, rest = proc.communicate(timeout=60)
+    err = (seen + rest).decode(errors="replace")
+    stopped_in = time.monotonic() - sent
+    assert proc.returncode == code, err
+    assert f"aerocover: {word}; the searches were stopped and nothing was written" in err
+    assert "terminate called" not in err and "Traceback" not in err
+    assert stopped_in < 20  # not the 120 s time limit
+    assert not out.exists() and not list(tmp_path.glob(".m.*"))
