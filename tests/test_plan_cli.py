@@ -70,7 +70,6 @@ BAD = [
     (["point.geojson"], "no Polygon"),
     (["bow.geojson"], "self-intersection at lon"),
     (["swapped.geojson"], "out of range"),
-    ([str(EXAMPLE), "--altitude", "100"], "smaller than one photo"),
     ([str(EXAMPLE), "--max-cells", "5"], "more than --max-cells 5"),
     ([str(EXAMPLE), "--takeoff", "3.30,43.38"], "km from the field"),
     ([str(EXAMPLE), "--landing", "43.38,3.1968"], "km from the field"),
@@ -178,3 +177,13 @@ def test_real_process_exit_code(tmp_path):
     p = subprocess.run([sys.executable, "-m", "aerocover", "plan", str(EXAMPLE), "--altitude", "150", "--out", str(out_dir)],
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 2 and "--allow-high" in p.stderr and not out_dir.exists()
+
+
+def test_a_field_smaller_than_one_photo_is_planned(tmp_path, capsys):
+    # the 0.78 ha vineyard from 100 m: a photo covers 100 x 150 m
+    code, out, err = _run(capsys, ["plan", str(EXAMPLE), "--altitude", "100", "--out", str(tmp_path / "m"),
+                                   "--planner", "construct", "--time-limit", "2", "--json", "--format", "summary"])
+    assert code == 0, err
+    s = json.loads(out)
+    assert 1 <= s["route"]["photos"] <= 6 and s["coverage"]["photo_coverage_share"] == pytest.approx(1.0)
+    assert any("smaller than one photo" in w for w in s["warnings"])

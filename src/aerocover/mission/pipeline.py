@@ -550,14 +550,12 @@ def survey_for(camera: Camera | str, altitude_m: float | None, gsd_cm: float | N
 
 def field_for(field: Field | str | os.PathLike, surv: Survey, *, exclude: Iterable[str | os.PathLike] = (),
               repair: bool = False) -> Field:
-    """The field of :func:`plan_field`, read if need be; refused if smaller than one photo."""
-    fld = field if isinstance(field, Field) else read_field(field, exclude=exclude, repair=repair)
-    if fld.area_m2 < surv.photo_area_m2:
-        raise InputError(
-            f"{fld.name}: the field ({fld.area_m2:.4g} m2) is smaller than one photo ({surv.footprint_along_m:.1f} x {surv.footprint_across_m:.1f} m"
-            f" at {surv.altitude_m:.0f} m); fly lower or use a finer GSD"
-        )
-    return fld
+    """The field of :func:`plan_field`, read if need be.
+
+    A field smaller than one photo is planned all the same: its photos
+    overlap as asked (a warning says so).
+    """
+    return field if isinstance(field, Field) else read_field(field, exclude=exclude, repair=repair)
 
 
 def lay_grid(fld: Field, surv: Survey, grid_angle: float | str, flight, *, connectivity: int = 8,
@@ -682,6 +680,11 @@ def make_field_plan(
         )
     if fld.repaired:
         warnings.append(f"the boundary was repaired with make_valid ({fld.repaired})")
+    if fld.area_m2 < surv.photo_area_m2:
+        warnings.append(
+            f"the field ({fld.area_m2:.4g} m2) is smaller than one photo ({surv.footprint_along_m:.1f} x {surv.footprint_across_m:.1f} m"
+            f" at {surv.altitude_m:.0f} m): {len(wps.shots)} overlapping photos; fly lower for a finer GSD"
+        )
     return FieldPlan(
         field=fld,
         survey=surv,
