@@ -133,7 +133,7 @@ class FlightModel:
 
     def waypoint_cost(self, spacing_m) -> np.ndarray | float:
         """Seconds an inner collinear waypoint costs: none, this model merges them."""
-        return np.zeros_like(np.asarray(spacing_m, dtype=float)) + 0.0
+        return np.zeros_like(np.asarray(spacing_m, dtype=float))
 
 
 #: The flight models by name; the first is the default.

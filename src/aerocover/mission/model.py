@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .waypoints import NONE, RUN_RESUME, RUN_START, STYLES, item_count
+from .waypoints import NONE, RUN_RESUME, RUN_START, STYLES, item_count, shoots
 
 NAV_WAYPOINT = 16
 NAV_LAND = 21
@@ -118,7 +118,7 @@ class Mission:
     @property
     def photo(self) -> np.ndarray:
         """Whether the camera takes a photo at each waypoint."""
-        return (self.action != NONE) & (self.action != RUN_RESUME)
+        return shoots(self.action)
 
     @property
     def photos(self) -> int:
@@ -149,7 +149,7 @@ class Mission:
         ]
         rows = zip(self.lonlat.tolist(), self.cells.tolist(), self.action.tolist(), self.step_m.tolist())
         for k, ((lon, lat), cell, action, step) in enumerate(rows):
-            kind = "photo" if action not in (NONE, RUN_RESUME) else ("transit" if cell >= 0 else "detour")
+            kind = "photo" if shoots(action) else ("transit" if cell >= 0 else "detour")
             out.append(Item(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, NAN, lat, lon, alt), kind, cell, k))
             camera = self._camera(action, step, cell, k)
             if camera is not None:

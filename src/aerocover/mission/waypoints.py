@@ -83,7 +83,7 @@ class Waypoints:
     @property
     def photo(self) -> np.ndarray:
         """Whether the camera takes a photo at each waypoint."""
-        return (self.action != NONE) & (self.action != RUN_RESUME)
+        return shoots(self.action)
 
     @property
     def items(self) -> int:
@@ -97,6 +97,12 @@ class Waypoints:
 
 #: Mission items besides the waypoints': home, take-off, speed, the approach above the landing point, land.
 FIXED_ITEMS = 5
+
+
+def shoots(action: np.ndarray) -> np.ndarray:
+    """Whether each camera action takes a photo where it is given (all but :data:`NONE` and :data:`RUN_RESUME`)."""
+    action = np.asarray(action)
+    return (action != NONE) & (action != RUN_RESUME)
 
 
 def item_count(action: np.ndarray) -> int:
