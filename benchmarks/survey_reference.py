@@ -4,7 +4,7 @@ Used by ``benchmarks/vs_survey.py`` as the reference to beat. It follows
 QGroundControl's ``SurveyComplexItem`` (``_rebuildTransectsPhase1``,
 ``_intersectLinesWithPolygon``, ``_adjustTransectsToEntryPointLocation``)
 over the field polygon in UTM metres, and writes its missions the way the
-shared SITL missions ``/work/shared/flight/missions/*-qgc*.waypoints`` were
+shared SITL missions ``shared/flight/missions/*-qgc*.waypoints`` were
 written:
 
 Lines
