@@ -45,7 +45,7 @@ def test_every_shared_field(path, tmp_path):
     _check(plan)
     assert 10 <= plan.grid.n <= 80
     write_outputs(plan, tmp_path, "plan,waypoints,geojson,summary")
-    assert len(list(tmp_path.iterdir())) == 4
+    assert len(list(tmp_path.iterdir())) == 5  # and the folder's manifest
 
 
 def _spiky_field():

@@ -45,7 +45,8 @@ def compacted(tmp_path_factory):
 def test_all_files_written(planned):
     plan, out = planned
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["map.png", "mission.geojson", "mission.kml", "mission.plan", "mission.waypoints", "summary.json", "waypoints.csv"]
+    assert names == [".aerocover.json", "map.png", "mission.geojson", "mission.kml", "mission.plan", "mission.waypoints",
+                     "summary.json", "waypoints.csv"]
     assert (out / "map.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -229,7 +230,7 @@ def test_digicam_trigger_and_format_subset(planned, tmp_path):
 
     other = replace(plan, mission=replace(plan.mission, trigger="digicam"))
     write_outputs(other, tmp_path, "plan,waypoints")
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["mission.plan", "mission.waypoints"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".aerocover.json", "mission.plan", "mission.waypoints"]
     items = json.loads((tmp_path / "mission.plan").read_text())["mission"]["items"]
     cmds = [it["command"] for it in items]
     assert IMAGE_START_CAPTURE not in cmds and cmds.count(DO_DIGICAM_CONTROL) == plan.grid.n

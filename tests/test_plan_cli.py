@@ -25,7 +25,7 @@ def test_readme_main_command(tmp_path, capsys):
     code, out, err = _run(capsys, ["plan", *README_ARGS, "--out", str(out_dir), "--planner", planner(), "--time-limit", "5"])
     assert code == 0, err
     assert sorted(p.name for p in out_dir.iterdir()) == [
-        "map.png", "mission.geojson", "mission.kml", "mission.plan", "mission.waypoints", "summary.json", "waypoints.csv"]
+        ".aerocover.json", "map.png", "mission.geojson", "mission.kml", "mission.plan", "mission.waypoints", "summary.json", "waypoints.csv"]
     for word in ("0.78 ha", "GSD 1.64 cm/px", "100.00 % of the field photographed", "flight time", "planner"):
         assert word in out
     s = json.loads((out_dir / "summary.json").read_text())
@@ -43,7 +43,7 @@ def test_json_summary_and_formats(tmp_path, capsys):
     assert s["grid"]["angle_deg"] == 57.0 and s["grid"]["angle_mode"] == "given"
     assert s["mission"]["trigger"] == "digicam"
     assert "boundary vertex nearest" in s["route"]["takeoff_landing"]
-    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["mission.plan", "summary.json"]
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == [".aerocover.json", "mission.plan", "summary.json"]
 
 
 def test_cameras_command(capsys):

@@ -47,7 +47,7 @@ def test_negative_points_for_each_vehicle(capsys, tmp_path):
     vehicles = s["fleet"]["vehicles"]
     assert [v["takeoff"] for v in vehicles] == [[-0.294, 45.51854], [-0.29244, 45.5203]]
     assert [v["landing"] for v in vehicles] == [[-0.29244, 45.5203], [-0.29244, 45.5203]]
-    assert sorted(p.name for p in out.iterdir()) == ["summary.json", "uav1", "uav2"]
+    assert sorted(p.name for p in out.iterdir()) == [".aerocover.json", "summary.json", "uav1", "uav2"]
 
 
 def test_south_and_west_of_both_lines(capsys, tmp_path):

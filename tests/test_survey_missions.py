@@ -135,7 +135,8 @@ def test_endurance_cuts_sorties_that_photograph_every_cell_once(tmp_path, capsys
     s = json.loads(capsys.readouterr().out)
     sorties = s["mission"]["sorties"]
     assert len(sorties) >= 2 and all(q["time_s"] <= 150.0 for q in sorties)
-    assert sorted(p.name for p in out.iterdir()) == sorted(["map.png", "summary.json"] + [f"sortie{k + 1}" for k in range(len(sorties))])
+    assert sorted(p.name for p in out.iterdir()) == sorted([".aerocover.json", "map.png", "summary.json"]
+                                                          + [f"sortie{k + 1}" for k in range(len(sorties))])
     from pymavlink import mavwp
 
     shots = []

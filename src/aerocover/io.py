@@ -93,3 +93,81 @@ class AtomicDir:
                         os.replace(item, dest)
         finally:
             shutil.rmtree(self.stage, ignore_errors=True)
+
+
+#: The file in an output folder that records what aerocover wrote there, and for which field.
+MANIFEST = ".aerocover.json"
+
+
+class OutputFolder:
+    """An output folder that holds one field's mission files, and only the last run's.
+
+    ``identity`` says which field (and boundary) the files are of. An
+    existing folder is refused when it holds the files of another field, or
+    mission files that no manifest accounts for, unless ``overwrite``; after
+    a run, the files an earlier run wrote there and this one did not are
+    removed, so that no stale map or waypoint file is left beside the new
+    ones. Files aerocover did not write are never touched.
+    """
+
+    #: Names that mark a folder as holding mission files.
+    MARKERS = ("mission.plan", "mission.waypoints", "summary.json", "map.png")
+
+    def __init__(self, out: str | os.PathLike, identity: dict, *, overwrite: bool = False):
+        self.out = Path(out)
+        self.identity = dict(identity)
+        self.overwrite = overwrite
+        self.previous: list[str] = []
+
+    def _manifest(self) -> dict | None:
+        import json
+
+        path = self.out / MANIFEST
+        if not path.is_file():
+            return None
+        try:
+            data = json.loads(path.read_text())
+        except (OSError, ValueError):
+            return None
+        return data if isinstance(data, dict) else None
+
+    def check(self) -> None:
+        """Refuse (:class:`InputError`, one line) a folder that holds another field's missions."""
+        from .errors import InputError
+
+        if not self.out.exists():
+            return
+        if not self.out.is_dir():
+            raise InputError(f"{self.out}: exists and is not a folder")
+        manifest = self._manifest()
+        if manifest is not None:
+            self.previous = [str(p) for p in manifest.get("files", [])]
+            if manifest.get("field") != self.identity and not self.overwrite:
+                other = (manifest.get("field") or {}).get("name", "another field")
+                raise InputError(f"{self.out}: holds the mission of {other}, not of this field; --overwrite replaces it")
+            return
+        found = [m for m in self.MARKERS if (self.out / m).exists()] + sorted(
+            p.name for p in self.out.glob("sortie*") if p.is_dir())
+        if found and not self.overwrite:
+            raise InputError(f"{self.out}: holds mission files aerocover did not record ({', '.join(found[:3])}); --overwrite replaces them")
+        if found:
+            self.previous = [m for m in self.MARKERS if (self.out / m).exists()]
+            self.previous += [str(p.relative_to(self.out)) for d in self.out.glob("sortie*") if d.is_dir()
+                              for p in d.rglob("*") if p.is_file()]
+
+    def finish(self, written: list[Path]) -> None:
+        """Record ``written`` (paths in the folder) and remove what an earlier run left that this one did not write."""
+        import json
+
+        now = sorted({str(Path(p).relative_to(self.out)) for p in written})
+        for rel in self.previous:
+            if rel in now or rel == MANIFEST or Path(rel).is_absolute() or ".." in Path(rel).parts:
+                continue
+            stale = self.out / rel
+            if stale.is_file():
+                stale.unlink()
+                parent = stale.parent
+                while parent != self.out and parent.is_dir() and not any(parent.iterdir()):
+                    parent.rmdir()
+                    parent = parent.parent
+        write_text_atomic(self.out / MANIFEST, json.dumps({"field": self.identity, "files": now}, indent=1) + "\n")

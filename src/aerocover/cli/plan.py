@@ -17,9 +17,11 @@ import time
 
 from ..cost import FLIGHT_MODELS
 from ..errors import InputError
+from ..field import read_field
+from ..io import OutputFolder
 from ..mission import OUTPUTS, parse_formats, plan_field, summary_text, write_outputs
 from ..mission.model import TRIGGERS
-from ..mission.pipeline import CELL_RULES, ENDURANCE_MIN, HOLES, MAX_CELLS, MAX_ITEMS, PATTERNS
+from ..mission.pipeline import CELL_RULES, ENDURANCE_MIN, HOLES, MAX_CELLS, MAX_ITEMS, PATTERNS, field_identity
 from ..mission.waypoints import STYLES
 from . import add_verbosity
 from .plan_fleet import add_fleet_arguments, run_fleet_plan, wants_fleet
@@ -84,6 +86,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     o.add_argument("--trigger", choices=TRIGGERS, default="image",
                    help="camera command of per-cell waypoints: IMAGE_START_CAPTURE (image) or DO_DIGICAM_CONTROL")
     o.add_argument("--geofence", action="store_true", help="put the field boundary into the plan's geofence (holes as exclusions)")
+    o.add_argument("--overwrite", action="store_true",
+                   help="replace the mission of another field in --out (by default such a folder is refused)")
     o.add_argument("--json", action="store_true", help="print summary.json on stdout instead of the text summary")
     o.add_argument("--progress", choices=("auto", "always", "never"), default="auto",
                    help="progress bar on stderr while planning takes over a second (auto: on a terminal)")
@@ -197,11 +201,14 @@ def run(args: argparse.Namespace) -> int:
     if args.time_limit is not None and not args.time_limit > 0:
         raise InputError("--time-limit must be positive seconds")
     progress = Progress(args.time_limit) if show else None
+    # the field read, and the output folder checked, before any planning
+    args.field = read_field(args.field, exclude=args.exclude, repair=args.repair)
+    OutputFolder(args.out, field_identity(args.field), overwrite=args.overwrite).check()
     if wants_fleet(args):
         return run_fleet_plan(args, formats, progress)
     kwargs = survey_options(args, progress)
     plan = with_progress(progress, plan_field, args.field, takeoff=args.takeoff, landing=args.landing, **kwargs)
-    write_outputs(plan, args.out, formats, geofence=args.geofence)
+    write_outputs(plan, args.out, formats, geofence=args.geofence, overwrite=args.overwrite)
     if args.json:
         json.dump(plan.summary(), sys.stdout, indent=1)
         sys.stdout.write("\n")

@@ -51,7 +51,7 @@ from ..cost import CostModel, flight_time, make_flight, path_xy
 from ..errors import InputError
 from ..field import Field
 from ..field.gridding import AngleChoice, Coverage, FieldGrid, coverage
-from ..io import AtomicDir, write_text_atomic, write_with_atomic
+from ..io import AtomicDir, OutputFolder, write_text_atomic, write_with_atomic
 from ..mission.model import TRIGGERS
 from ..mission.pipeline import (
     ENDURANCE_MIN,
@@ -73,10 +73,11 @@ from ..mission.pipeline import (
     make_field_plan,
     mower_candidates,
     no_fly_zones,
+    field_identity,
     parse_formats,
     parse_point,
     survey_for,
-    write_outputs,
+    write_plan_files,
 )
 from ..mission.route import plan_route
 from ..mission.waypoints import check_style
@@ -471,7 +472,8 @@ def plan_fleet_field(
 
 
 def write_fleet_outputs(
-    plan: FleetFieldPlan, out: str | os.PathLike, formats: Iterable[str] | str | None = None, *, geofence: bool = False
+    plan: FleetFieldPlan, out: str | os.PathLike, formats: Iterable[str] | str | None = None, *, geofence: bool = False,
+    overwrite: bool = False,
 ) -> list[Path]:
     """Write ``uav1/`` ... (each vehicle's mission files), ``map.png`` and ``summary.json`` to ``out``.
 
@@ -483,12 +485,12 @@ def write_fleet_outputs(
 
     fmts = parse_formats(formats)
     out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"{out}: exists and is not a folder")
+    folder = OutputFolder(out, field_identity(plan.field), overwrite=overwrite)
+    folder.check()
     written = []
     with AtomicDir(out) as stage:
         for name, p in zip(plan.names, plan.plans):
-            for path in write_outputs(p, stage / name, fmts, geofence=geofence):
+            for path in write_plan_files(p, stage / name, fmts, geofence=geofence):
                 written.append(out / path.relative_to(stage))
         if "summary" in fmts:
             write_text_atomic(stage / "summary.json", json.dumps(plan.summary(), indent=1) + "\n")
@@ -496,6 +498,7 @@ def write_fleet_outputs(
         if "png" in fmts:
             write_with_atomic(stage / "map.png", lambda tmp: save_fleet_map(plan, tmp))
             written.append(out / "map.png")
+    folder.finish(written)
     return written
 
 

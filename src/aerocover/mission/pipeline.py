@@ -40,7 +40,7 @@ from ..cost import CostModel, make_flight
 from ..errors import InputError
 from ..field import Field, read_field
 from ..field.gridding import AngleChoice, Coverage, FieldGrid, coverage, grid_field, search_grid
-from ..io import AtomicDir, write_text_atomic, write_with_atomic
+from ..io import AtomicDir, OutputFolder, write_text_atomic, write_with_atomic
 from ..planners import Stop
 from .detour import add_detours
 from .model import TRIGGERS, Mission
@@ -742,15 +742,34 @@ def parse_formats(value: str | Iterable[str] | None) -> list[str]:
     return [n for n in OUTPUTS if n in names]
 
 
+def field_identity(fld: Field) -> dict:
+    """Which field a mission folder holds: its name and its boundary's fingerprint (with holes and exclusions)."""
+    import hashlib
+
+    return {"name": fld.name, "boundary_sha256": hashlib.sha256(shapely.to_wkb(fld.lonlat)).hexdigest()}
+
+
 def write_outputs(plan: FieldPlan, out: str | os.PathLike, formats: Iterable[str] | str | None = None,
-                  *, geofence: bool = False) -> list[Path]:
+                  *, geofence: bool = False, overwrite: bool = False) -> list[Path]:
     """Write the mission files to ``out``: all of them or, if anything fails, none.
 
     ``geofence=True`` puts the field boundary into the ``.plan`` geofence as
-    an inclusion polygon and its holes as exclusion polygons.
+    an inclusion polygon and its holes as exclusion polygons. A folder that
+    holds another field's mission is refused unless ``overwrite``; the files
+    an earlier run of the same field left there and this one does not write
+    are removed (:class:`~aerocover.io.OutputFolder`).
     """
     fmts = parse_formats(formats)
     out = Path(out)
+    folder = OutputFolder(out, field_identity(plan.field), overwrite=overwrite)
+    folder.check()
+    written = write_plan_files(plan, out, fmts, geofence=geofence)
+    folder.finish(written)
+    return written
+
+
+def write_plan_files(plan: FieldPlan, out: Path, fmts: list[str], *, geofence: bool) -> list[Path]:
+    """The files of ``plan`` in ``out``, all or none (no folder bookkeeping: :func:`write_outputs`)."""
     if out.exists() and not out.is_dir():
         raise InputError(f"{out}: exists and is not a folder")
     if len(plan.sorties) > 1:
@@ -796,7 +815,7 @@ def _write_sorties(plan: FieldPlan, out: Path, fmts: list[str], *, geofence: boo
     per_sortie = [f for f in fmts if f != "summary"]
     with AtomicDir(out) as stage:
         for k in range(len(plan.sorties)):
-            for path in write_outputs(sortie_plan(plan, k), stage / f"sortie{k + 1}", per_sortie, geofence=geofence):
+            for path in write_plan_files(sortie_plan(plan, k), stage / f"sortie{k + 1}", per_sortie, geofence=geofence):
                 written.append(out / path.relative_to(stage))
         if "summary" in fmts:
             write_text_atomic(stage / OUTPUTS["summary"], json.dumps(plan.summary(), indent=1) + "\n")
