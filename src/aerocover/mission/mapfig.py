@@ -55,9 +55,10 @@ def save_map(plan: "FieldPlan", path: str | Path, dpi: int = 120) -> None:
     for k, poly in enumerate(field.polygons):
         ax.add_patch(MplPolygon(np.asarray(poly.exterior.coords) - c0, closed=True, fc="#d9efd2", ec="#2e7d32", lw=1.5,
                                 label="field" if k == 0 else None))
+    hole_label = "hole (overflown, no photos needed)" if plan.options.get("holes") == "overfly" else "no-fly hole"
     for k, hole in enumerate(field.holes):
         ax.add_patch(MplPolygon(np.asarray(hole.exterior.coords) - c0, closed=True, fc="white", ec="#b71c1c", lw=1.2,
-                                hatch="///", label="no-fly hole" if k == 0 else None))
+                                hatch="///", label=hole_label if k == 0 else None))
     # one collection for all cells: thousands of separate lines would be slow to draw
     corners = shapely.get_coordinates(fg.rectangles()).reshape(fg.n, 5, 2) - c0
     ax.add_collection(PolyCollection(corners, facecolors="none", edgecolors="#9e9e9e", linewidths=0.4, label="photo cell"))
