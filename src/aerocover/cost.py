@@ -144,6 +144,10 @@ def make_flight(name: str = "arducopter", speed: float = 5.0, accel: float | Non
     """A flight model by name, at ``speed`` m/s, with ``accel`` m/s^2 (default: the model's own)."""
     if name not in FLIGHT_MODELS:
         raise InputError(f"flight model must be one of {', '.join(FLIGHT_MODELS)}, not {name!r}")
+    if not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
+        raise InputError(f"--speed must be a positive number of m/s, not {speed!r}")
+    if accel is not None and not (isinstance(accel, (int, float)) and math.isfinite(accel) and accel > 0):
+        raise InputError(f"--accel must be a positive number of m/s2, not {accel!r}")
     kw = {"speed": float(speed)}
     if accel is not None:
         kw["accel"] = float(accel)

@@ -1,0 +1,91 @@
+"""Bad and odd inputs, typed as a person types them: each an exit code, one line that says why, nothing written."""
+
+import json
+
+import pytest
+
+from aerocover.cli import main
+
+from fieldplan_support import DATA, EXAMPLE
+
+F = str(EXAMPLE)
+GRID = str(DATA / "vineyard-area1.json")
+
+
+@pytest.fixture()
+def files(tmp_path):
+    (tmp_path / "garbage.geojson").write_text("not json at all")
+    (tmp_path / "empty.geojson").write_text("")
+    (tmp_path / "point.geojson").write_text(json.dumps({"type": "Point", "coordinates": [3.19, 43.38]}))
+    ring = [[500000, 4800000], [500100, 4800000], [500100, 4800100], [500000, 4800000]]
+    (tmp_path / "metres.geojson").write_text(json.dumps({"type": "Polygon", "coordinates": [ring]}))
+    bow = [[3.196, 43.381], [3.198, 43.382], [3.198, 43.381], [3.196, 43.382], [3.196, 43.381]]
+    (tmp_path / "bow.geojson").write_text(json.dumps({"type": "Polygon", "coordinates": [bow]}))
+    (tmp_path / "ragged.json").write_text(json.dumps({"grid": ["..", "#"], "start": [0, 0], "end": [0, 1]}))
+    (tmp_path / "afile").write_text("")
+    return tmp_path
+
+
+# (words after "aerocover", the exit code, words of the one line); {d} is the folder of the odd files
+CASES = [
+    (["plan", "{d}/missing.geojson"], 2, "no such file"),
+    (["plan", "{d}/garbage.geojson"], 2, "not GeoJSON"),
+    (["plan", "{d}/empty.geojson"], 2, "not GeoJSON"),
+    (["plan", "{d}/point.geojson"], 2, "no Polygon"),
+    (["plan", "{d}/metres.geojson"], 2, "looks like projected metres"),
+    (["plan", "{d}/bow.geojson"], 2, "self-intersection at lon"),
+    (["plan", F, "--takeoff", "3.19"], 2, "must be LON,LAT"),
+    (["plan", F, "--takeoff", "abc,def"], 2, "two numbers LON,LAT"),
+    (["plan", F, "--takeoff", "200,", "43"], 2, "not a lon/lat in range"),
+    (["plan", F, "--takeoff", "43.38079,", "3.19680"], 2, "given the wrong way round"),
+    (["plan", F, "--landing", "3.30,43.38"], 2, "km from the field"),
+    (["plan", F, "--takeoff"], 2, "expected one argument"),
+    (["plan", F, "--altitude", "-5"], 2, "altitude must be a positive number"),
+    (["plan", F, "--altitude", "150"], 2, "--allow-high"),
+    (["plan", F, "--gsd", "0"], 2, "GSD must be a positive number"),
+    (["plan", F, "--front-overlap", "95"], 2, "[0, 95)"),
+    (["plan", F, "--side-overlap", "-5"], 2, "[0, 95)"),
+    (["plan", F, "--camera", "nosuch"], 2, "unknown camera 'nosuch'"),
+    (["plan", F, "--camera", "1,2,3"], 2, "W,H,PXW,PXH,F"),
+    (["plan", F, "--grid-angle", "abc"], 2, "grid angle must be degrees or 'auto'"),
+    (["plan", F, "--grid-angle", "nan"], 2, "finite number of degrees"),
+    (["plan", F, "--max-cells", "5"], 2, "more than --max-cells 5"),
+    (["plan", F, "--max-items", "3"], 2, "at least 8"),
+    (["plan", F, "--endurance", "0"], 2, "--endurance must be positive minutes"),
+    (["plan", F, "--endurance", "0.5"], 2, "too small: climbing to 60 m and descending take"),
+    (["plan", F, "--time-limit", "0"], 2, "--time-limit must be positive seconds"),
+    (["plan", F, "--speed", "0"], 2, "--speed must be a positive number of m/s"),
+    (["plan", F, "--accel", "-1"], 2, "--accel must be a positive number"),
+    (["plan", F, "--format", "plan,nope"], 2, "unknown output format nope"),
+    (["plan", F, "--pattern", "bogus"], 2, "invalid choice: 'bogus'"),
+    (["plan", F, "--holes", "sometimes"], 2, "invalid choice: 'sometimes'"),
+    (["plan", F, "--exclude", "{d}/missing.geojson"], 2, "no such file"),
+    (["plan", F, "--uav", "3.1968,43.38079", "--takeoff", "3.1968,43.38079"], 2, "drop --takeoff/--landing"),
+    (["plan", F, "--waypoints", "per-cell", "--altitude", "25", "--max-items", "40"], 2, "more than --max-items 40"),
+    (["solve", "{d}/missing.json"], 2, "no such file"),
+    (["solve", "{d}/garbage.geojson"], 2, "not JSON"),
+    (["solve", "{d}/ragged.json"], 2, "grid row 1 has 1 characters"),
+    (["solve", GRID, "--planner", "nosuch"], 2, "unknown planner 'nosuch'"),
+    (["solve", GRID, "--objective", "distance"], 2, "invalid choice: 'distance'"),
+    (["solve", GRID, "--cell-size", "-3"], 2, "--cell-size must be positive metres"),
+]
+
+
+@pytest.mark.parametrize("words, code, message", CASES, ids=[f"{w[0]}:{m}" for w, _, m in CASES])
+def test_bad_input(files, capsys, words, code, message):
+    out = files / "out"
+    words = [w.format(d=files) for w in words]
+    if words[0] == "plan":  # the case's own options come last, and win
+        words = words[:2] + ["--out", str(out), "--planner", "construct", "--time-limit", "2"] + words[2:]
+    assert main(words) == code
+    captured = capsys.readouterr()
+    assert message in captured.err
+    assert captured.err.count("\n") == 1 and captured.err.startswith("aerocover: ")
+    assert captured.out == ""
+    assert not out.exists() and not list(files.glob(".out.*"))  # nothing written, no staging folder left
+
+
+def test_out_that_is_a_file_is_refused(files, capsys):
+    assert main(["plan", F, "--out", str(files / "afile"), "--planner", "construct", "--time-limit", "2"]) == 2
+    assert "exists and is not a folder" in capsys.readouterr().err
+    assert (files / "afile").read_text() == ""
