@@ -62,7 +62,6 @@ from ..mission.pipeline import (
     MAX_POINT_DISTANCE_M,
     FieldPlan,
     check_choice,
-    check_items,
     check_max_items,
     check_near,
     default_point,

@@ -453,10 +453,6 @@ def best_route(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m:
     grid = fg.grid
     cell = cost.size
 
-    def seconds(route: Route) -> float:
-        return mission_seconds(flown_waypoints(fg, route, takeoff_m, landing_m, zones, cost.waypoints),
-                               takeoff_m, landing_m, cost.flight)
-
     ld_rc = fg.m_to_rc(landing_m)[0]
 
     def planned(start_order, end_order, limit) -> Route:
@@ -481,7 +477,7 @@ def best_route(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m:
             if pattern == "planner":
                 raise
     if pattern == "auto":
-        best_mower = min(mowers, key=lambda c: seconds(c[1]))[1]
+        best_mower = fastest(fg, cost, takeoff_m, landing_m, zones, mowers)[0]
         s, e = best_mower.start, best_mower.end
         if len(candidates) == len(mowers) or (s, e) != (candidates[-1][1].start, candidates[-1][1].end):
             try:
