@@ -31,7 +31,7 @@ CASES = [
     (["plan", "{d}/missing.geojson"], 2, "no such file"),
     (["plan", "{d}/garbage.geojson"], 2, "not GeoJSON"),
     (["plan", "{d}/empty.geojson"], 2, "not GeoJSON"),
-    (["plan", "{d}/point.geojson"], 2, "no Polygon"),
+    (["plan", "{d}/point.geojson"], 2, "no polygon in the file"),
     (["plan", "{d}/metres.geojson"], 2, "looks like projected metres"),
     (["plan", "{d}/bow.geojson"], 2, "self-intersection at lon"),
     (["plan", F, "--takeoff", "3.19"], 2, "must be LON,LAT"),

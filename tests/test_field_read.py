@@ -5,7 +5,7 @@ import zipfile
 
 import numpy as np
 import pytest
-import shapefile
+import pyogrio.raw
 import shapely
 from shapely.geometry import MultiPolygon, Polygon, box, mapping
 
@@ -43,13 +43,9 @@ def _write_kml(path, poly, extra_hole=None):
     )
 
 
-def _write_shp(base, poly):
-    w = shapefile.Writer(str(base), shapeType=shapefile.POLYGON)
-    w.field("name", "C")
-    rings = [list(poly.exterior.coords)[::-1]] + [list(r.coords)[::-1] for r in poly.interiors]  # shapefile: outer clockwise
-    w.poly(rings)
-    w.record("shp field")
-    w.close()
+def _write_shp(base, poly, crs="EPSG:4326"):
+    pyogrio.raw.write(f"{base}.shp", np.array([shapely.to_wkb(poly)], dtype=object), [np.array(["shp field"], dtype=object)],
+                      fields=["name"], geometry_type="Polygon", crs=crs, driver="ESRI Shapefile")
 
 
 def test_geojson_example_field():
@@ -122,7 +118,7 @@ def test_shapefile_and_zipped(tmp_path):
     assert f.area_m2 == pytest.approx(200 * 100 - 40 * 20, rel=0.01)
     z = tmp_path / "field.zip"
     with zipfile.ZipFile(z, "w") as zf:
-        for ext in ("shp", "shx", "dbf"):
+        for ext in ("shp", "shx", "dbf", "prj"):
             zf.write(tmp_path / f"field.{ext}", f"field.{ext}")
     g = read_field(z)
     assert g.area_m2 == pytest.approx(f.area_m2)
@@ -134,8 +130,7 @@ def test_shapefile_in_another_crs_is_reprojected(tmp_path):
     poly = _field_polygon(hole=False)
     tr = pyproj.Transformer.from_crs(4326, 2154, always_xy=True)
     lambert = shapely.transform(poly, lambda xy: np.column_stack(tr.transform(xy[:, 0], xy[:, 1])))
-    _write_shp(tmp_path / "l93", lambert)
-    (tmp_path / "l93.prj").write_text(pyproj.CRS.from_epsg(2154).to_wkt("WKT1_ESRI"))
+    _write_shp(tmp_path / "l93", lambert, crs="EPSG:2154")
     f = read_field(tmp_path / "l93.shp")
     assert f.lonlat.bounds == pytest.approx(poly.bounds, abs=1e-7)
 
@@ -174,7 +169,7 @@ def test_missing_file(tmp_path):
 @pytest.mark.parametrize(
     "text, match",
     [
-        ('{"type": "Point", "coordinates": [3.8, 43.6]}', "no Polygon"),
+        ('{"type": "Point", "coordinates": [3.8, 43.6]}', "no polygon"),
         ("{not json", "not GeoJSON"),
         ('{"a": 1}', "not GeoJSON"),
     ],

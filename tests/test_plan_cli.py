@@ -67,7 +67,7 @@ def bad_files(tmp_path):
 
 BAD = [
     (["missing.geojson"], "no such file"),
-    (["point.geojson"], "no Polygon"),
+    (["point.geojson"], "no polygon"),
     (["bow.geojson"], "self-intersection at lon"),
     (["swapped.geojson"], "out of range"),
     ([str(EXAMPLE), "--max-cells", "5"], "more than --max-cells 5"),

@@ -35,10 +35,22 @@ example:
 """
 
 
+def positive_int(text: str) -> int:
+    """An argparse type: a whole number from 1."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{n} is not a number from 1")
+    return n
+
+
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plan", help="plan a photo-survey mission over a field boundary", description=DESCRIPTION,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("field", help="field boundary: GeoJSON, KML/KMZ, shapefile (.shp or .zip) or WKT, WGS84 lon/lat")
+    p.add_argument("field", help="field boundary: any vector file GDAL reads (GeoPackage, shapefile or .zip, KML/KMZ, GeoJSON,"
+                                 " FlatGeobuf, File Geodatabase, GML, DXF, ...) in the CRS it declares, or WKT")
     p.add_argument("--out", required=True, metavar="DIR", help="folder for the mission files")
     p.add_argument("--takeoff", metavar="LON,LAT", help="take-off point (default: the boundary vertex nearest the centroid)")
     p.add_argument("--landing", metavar="LON,LAT", help="landing point (default: the take-off point)")
@@ -57,6 +69,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                         " overlap: every cell that overlaps the field")
     g.add_argument("--max-cells", type=int, default=MAX_CELLS, metavar="N", help=f"refuse grids with more cells (default {MAX_CELLS})")
     f = p.add_argument_group("field")
+    f.add_argument("--feature", type=positive_int, metavar="N",
+                   help="the parcel to plan in a file of several: its number from 1, in the layer's order")
+    f.add_argument("--where", metavar="SQL", help="the parcel to plan, by an OGR SQL clause on its attributes (\"ID_PARCEL = '123'\")")
+    f.add_argument("--layer", metavar="NAME", help="the layer to read, in a file of several (a GeoPackage, a File Geodatabase)")
+    f.add_argument("--crs", metavar="CRS", help="coordinate system of a file that declares none (EPSG:2154, ...); default lon/lat")
     f.add_argument("--exclude", action="append", default=[], metavar="FILE", help="more no-fly zones (repeatable), never flown over")
     f.add_argument("--holes", choices=HOLES, default="avoid",
                    help="the field's own holes: avoid (no-fly, legs go round them; default) or overfly (no photos needed, legs may cross)")
@@ -202,7 +219,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--time-limit must be positive seconds")
     progress = Progress(args.time_limit) if show else None
     # the field read, and the output folder checked, before any planning
-    args.field = read_field(args.field, exclude=args.exclude, repair=args.repair)
+    args.field = read_field(args.field, exclude=args.exclude, repair=args.repair,
+                            layer=args.layer, feature=args.feature, where=args.where, crs=args.crs)
     OutputFolder(args.out, field_identity(args.field), overwrite=args.overwrite).check()
     if wants_fleet(args):
         return run_fleet_plan(args, formats, progress)

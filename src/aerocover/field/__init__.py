@@ -22,7 +22,7 @@ from shapely.geometry import MultiPolygon, Polygon
 
 from ..errors import InputError
 from .projection import UTMProjection, utm_for, utm_zone
-from .readers import FORMATS, RawField, read_raw
+from .readers import FORMATS, Feature, Layer, RawField, read_features, read_polygons, read_raw
 from .validate import MAX_EXTENT_M, check_coordinates, check_valid, polygonal
 
 
@@ -50,6 +50,13 @@ class Field:
     no_fly : tuple of Polygon
         The ``exclude`` zones in metres: never flown over, whatever is done
         with the field's own holes.
+    notes : tuple of str
+        What reading cleaned, in words (an unclosed ring closed, repeated
+        vertices or zero-area spikes removed).
+    crs : str
+        The coordinate system the file was in (reprojected to lon/lat).
+    feature : int or None
+        The parcel's number in a file of several.
     """
 
     name: str
@@ -62,6 +69,9 @@ class Field:
     repaired: str | None = None
     excluded: int = 0
     no_fly: tuple = ()
+    notes: tuple = ()
+    crs: str = "EPSG:4326"
+    feature: int | None = None
 
     @property
     def area_m2(self) -> float:
@@ -101,6 +111,9 @@ def from_geometry(
     properties: dict | None = None,
     exclude: Iterable = (),
     repair: bool = False,
+    notes: Iterable[str] = (),
+    crs: str = "EPSG:4326",
+    feature: int | None = None,
 ) -> Field:
     """A :class:`Field` from a shapely lon/lat geometry, validated and projected.
 
@@ -139,6 +152,9 @@ def from_geometry(
         repaired=repaired,
         excluded=len(exclusions),
         no_fly=tuple(p for g in exclusions for p in _parts(proj.to_utm(shapely.force_2d(g)))),
+        notes=tuple(notes),
+        crs=crs,
+        feature=feature,
     )
 
 
@@ -152,43 +168,57 @@ def read_field(
     exclude: Iterable[str | os.PathLike] = (),
     repair: bool = False,
     format: str | None = None,
+    layer: str | None = None,
+    feature: int | None = None,
+    where: str | None = None,
+    crs: str | None = None,
 ) -> Field:
     """Read, validate and project a field boundary file.
 
     Parameters
     ----------
     path : path
-        GeoJSON (Polygon, MultiPolygon, Feature, FeatureCollection), KML or
-        KMZ, ESRI Shapefile (``.shp`` beside its ``.shx``/``.dbf``, or a
-        ``.zip``) or WKT, in WGS84 lon/lat.
+        Any vector file GDAL reads (GeoPackage, FlatGeobuf, File Geodatabase,
+        shapefile or zipped shapefile, KML/KMZ, GML, GeoJSON, DXF, ...) in
+        any CRS it declares, or WKT.
     exclude : paths
-        Files of more no-fly zones, cut out of the field as holes.
+        Files of more no-fly zones (every polygon in them), cut out of the
+        field as holes.
     repair : bool
         Apply :func:`shapely.make_valid` to an invalid boundary instead of
         refusing it.
+    layer, feature, where : optional
+        Which layer, and which parcel of it (its number from 1, or an OGR SQL
+        clause), in a file of several.
+    crs : str, optional
+        The CRS of a file that does not declare one.
 
     Raises
     ------
     InputError
-        With a one-line reason: missing file, not a field, out-of-range or
-        swapped coordinates, self-intersection (and where), ...
+        With a one-line reason: missing file, not a field, several parcels and
+        none chosen, out-of-range or swapped coordinates, self-intersection
+        (and where), ...
     """
-    raw = read_raw(path, format)
-    where = str(path)
+    raw = read_raw(path, format, layer=layer, feature=feature, where=where, crs=crs)
+    where_ = str(path) if raw.feature is None else f"{path} (parcel {raw.feature})"
     exclusions = []
     for ex in exclude:
-        r = read_raw(ex)
+        r = read_polygons(ex)
         check_coordinates(r.geometry, str(ex))
         g, _ = check_valid(r.geometry, str(ex), repair=repair)
         exclusions.append(g)
     return from_geometry(
         raw.geometry,
         name=raw.name,
-        source=where,
+        source=where_,
         format=raw.format,
         properties=raw.properties,
         exclude=exclusions,
         repair=repair,
+        notes=raw.notes,
+        crs=raw.crs,
+        feature=raw.feature,
     )
 
 
@@ -196,10 +226,14 @@ __all__ = [
     "FORMATS",
     "Field",
     "MAX_EXTENT_M",
+    "Feature",
+    "Layer",
     "RawField",
     "UTMProjection",
     "from_geometry",
+    "read_features",
     "read_field",
+    "read_polygons",
     "read_raw",
     "utm_for",
     "utm_zone",

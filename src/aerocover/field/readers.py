@@ -1,99 +1,379 @@
-"""Read field boundaries from GeoJSON, KML/KMZ, ESRI Shapefile (.shp or zipped) and WKT.
+"""Read field boundaries from any vector file GDAL reads, and from WKT.
 
-Every reader returns a :class:`RawField`: the polygons as shapely geometry in
-the file's coordinates (WGS84 lon/lat, except a shapefile with a ``.prj`` in
-another CRS, which is reprojected here), the field's name and the
-properties of its first polygon feature. No GDAL: the standard library's XML
-parser for KML, pyshp for shapefiles, shapely for GeoJSON and WKT.
+GeoPackage, FlatGeobuf, Esri File Geodatabase (``.gdb``), shapefiles (``.shp``
+or zipped), KML/KMZ, GML, GeoJSON, DXF and every other vector format of the
+GDAL that pyogrio's wheels bundle are read through :mod:`pyogrio`; a ``.wkt``
+file through shapely. Every reader returns a :class:`RawField`: the polygons
+in WGS84 lon/lat (the layer's CRS reprojected with pyproj), the field's name,
+the properties of its feature, and notes of what was cleaned on the way
+(unclosed rings closed, repeated vertices and zero-area spikes removed).
+
+A file may hold several parcels. :func:`read_raw` plans one: the only polygon
+feature, the one ``feature`` numbers (from 1, in the layer's order, as a GIS
+lists them) or the one a ``where`` clause (OGR SQL, given to GDAL) selects;
+with several and no choice it refuses with a list of the first few.
+:func:`read_features` reads them all, for no-fly zones and batches.
+
+>>> raw = read_raw("examples/fr_vineyard_rpg2022_846.geojson")   # doctest: +SKIP
+>>> raw.format, raw.crs
+('geojson', 'EPSG:4326')
 """
 
 from __future__ import annotations
 
-import io
 import json
-import xml.etree.ElementTree as ET
+import math
+import warnings
 import zipfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+import numpy as np
+import pyproj
 import shapely
-from shapely.geometry import MultiPolygon, Polygon, shape
+from shapely.geometry import MultiPolygon, Polygon
 
 from ..errors import InputError
+
+#: The names of the formats aerocover reports (``RawField.format``), by GDAL driver.
+DRIVER_FORMATS = {
+    "GeoJSON": "geojson",
+    "GeoJSONSeq": "geojson",
+    "KML": "kml",
+    "LIBKML": "kml",
+    "ESRI Shapefile": "shapefile",
+    "GPKG": "gpkg",
+    "FlatGeobuf": "flatgeobuf",
+    "OpenFileGDB": "filegdb",
+    "GML": "gml",
+    "DXF": "dxf",
+}
+
+#: The formats named in the documentation; any other GDAL vector format is read too.
+FORMATS = ("geojson", "gpkg", "flatgeobuf", "filegdb", "shapefile", "kml", "kmz", "gml", "dxf", "wkt")
+
+#: Attributes that name a parcel, in the order they are looked for.
+NAME_FIELDS = ("name", "Name", "NAME", "nom", "NOM", "label", "Label", "LABEL", "id_parcel", "ID_PARCEL")
+
+#: Features listed when a file holds several and none is chosen.
+LISTED = 5
+
+#: How far (degrees) a field may lie outside its projected CRS's area of use before the CRS is called wrong.
+AREA_OF_USE_MARGIN_DEG = 1.0
+
+_GEOD = pyproj.Geod(ellps="WGS84")
 
 
 @dataclass(frozen=True)
 class RawField:
-    """Polygons as read, before validation and projection."""
+    """Polygons as read, in WGS84 lon/lat, before validation and projection."""
 
     polygons: tuple[Polygon, ...]
     name: str
     format: str
     properties: dict = field(default_factory=dict)
+    crs: str = "EPSG:4326"
+    layer: str = ""
+    feature: int | None = None
+    notes: tuple[str, ...] = ()
 
     @property
     def geometry(self) -> Polygon | MultiPolygon:
         return self.polygons[0] if len(self.polygons) == 1 else MultiPolygon(list(self.polygons))
 
 
-FORMATS = ("geojson", "kml", "kmz", "shapefile", "wkt")
+@dataclass(frozen=True)
+class Feature:
+    """One polygon feature of a layer: its number (from 1, in the layer's order), GDAL's id, its polygons."""
+
+    number: int
+    fid: int
+    polygons: tuple[Polygon, ...]
+    properties: dict
+    notes: tuple[str, ...] = ()
+
+    def label(self, stem: str) -> str:
+        """The feature's name attribute, else the file's stem and the feature's number."""
+        for key in NAME_FIELDS:
+            value = self.properties.get(key)
+            if value is not None and str(value).strip():
+                return str(value).strip()
+        return f"{stem}-{self.number}"
 
 
-def read_raw(path: str | Path, format: str | None = None) -> RawField:
-    """Read the polygons of a boundary file; the format follows the extension or the content."""
+@dataclass(frozen=True)
+class Layer:
+    """The polygon features of one layer (or of all a KML's folders), in lon/lat."""
+
+    path: Path
+    name: str
+    format: str
+    crs: str
+    features: tuple[Feature, ...]
+    notes: tuple[str, ...] = ()
+
+
+def read_raw(
+    path: str | Path,
+    format: str | None = None,
+    *,
+    layer: str | None = None,
+    feature: int | None = None,
+    where: str | None = None,
+    crs: str | None = None,
+) -> RawField:
+    """The one parcel of a boundary file: its polygons in lon/lat, name and properties.
+
+    Parameters
+    ----------
+    path : path
+        Any vector file GDAL reads (a ``.gdb`` folder too), or ``.wkt``.
+    format : str, optional
+        ``"wkt"``, or a GDAL driver name, where the extension does not tell.
+    layer : str, optional
+        The layer to read, in a file of several.
+    feature : int, optional
+        The parcel's number, from 1, in the layer's order (after ``where``).
+    where : str, optional
+        An OGR SQL ``WHERE`` clause that picks the parcel.
+    crs : str, optional
+        The CRS of a file that does not carry one (``"EPSG:2154"``).
+
+    Raises
+    ------
+    InputError
+        One line: missing, unreadable or empty file; several layers or parcels
+        and none chosen (with a list); a bad ``where``; no CRS and numbers that
+        are not lon/lat.
+    """
+    lay = read_features(path, format, layer=layer, where=where, crs=crs)
+    chosen = _choose(lay, feature, where)
+    notes = lay.notes + chosen.notes
+    several = feature is not None or len(lay.features) > 1 or where is not None
+    name = chosen.label(lay.path.stem) if several or _has_name(chosen) else (lay.name or lay.path.stem)
+    return RawField(
+        chosen.polygons,
+        name,
+        lay.format,
+        chosen.properties,
+        crs=lay.crs,
+        layer=lay.name,
+        feature=chosen.number if several else None,
+        notes=notes,
+    )
+
+
+def read_polygons(path: str | Path, *, crs: str | None = None) -> RawField:
+    """All the polygons of a file (every feature of its polygon layers), for zones such as no-fly areas."""
+    lay = read_features(path, crs=crs, all_layers=True)
+    polygons = tuple(p for f in lay.features for p in f.polygons)
+    notes = lay.notes + tuple(n for f in lay.features for n in f.notes)
+    return RawField(polygons, lay.path.stem, lay.format, {}, crs=lay.crs, layer=lay.name, notes=notes)
+
+
+def read_features(
+    path: str | Path,
+    format: str | None = None,
+    *,
+    layer: str | None = None,
+    where: str | None = None,
+    crs: str | None = None,
+    all_layers: bool = False,
+) -> Layer:
+    """Every polygon feature of a file's layer, in lon/lat, with its number from 1."""
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: no such file")
-    if path.is_dir():
-        raise InputError(f"{path}: is a directory, not a field boundary file")
-    fmt = format or _guess_format(path)
-    reader = {
-        "geojson": _read_geojson,
-        "kml": _read_kml,
-        "kmz": _read_kmz,
-        "shapefile": _read_shapefile,
-        "wkt": _read_wkt,
-    }.get(fmt)
-    if reader is None:
-        raise InputError(f"{path}: unknown boundary format {fmt!r}; use one of {', '.join(FORMATS)}")
-    raw = reader(path)
-    if not raw.polygons:
-        raise InputError(f"{path}: no polygon in the file, so it is not a field boundary")
-    # altitudes in the coordinates (GeoJSON, KML and shapefiles allow them) play no part in planning
-    return RawField(tuple(shapely.force_2d(p) for p in raw.polygons), raw.name, raw.format, raw.properties)
+    if path.is_dir() and path.suffix.lower() != ".gdb":
+        raise InputError(f"{path}: is a directory, not a field boundary file (a File Geodatabase folder ends in .gdb)")
+    if (format or "").lower() == "wkt" or (format is None and _is_wkt(path)):
+        if layer or where:
+            raise InputError(f"{path}: a WKT file has no layers or attributes, so --layer and --where do not apply")
+        return _cleaned(_read_wkt(path, crs))
+    if format is None and path.suffix.lower() in (".geojson", ".json"):
+        _check_json(path)
+    return _cleaned(_read_gdal(path, format, layer, where, crs, all_layers))
 
 
-def _guess_format(path: Path) -> str:
-    ext = path.suffix.lower()
-    by_ext = {".geojson": "geojson", ".json": "geojson", ".kml": "kml", ".kmz": "kmz", ".shp": "shapefile", ".wkt": "wkt"}
-    if ext in by_ext:
-        return by_ext[ext]
-    if ext == ".zip":
+def _cleaned(lay: Layer) -> Layer:
+    features = []
+    for f in lay.features:
+        polygons, notes = clean(f.polygons)
+        if polygons:
+            features.append(replace(f, polygons=polygons, notes=f.notes + notes))
+    if not features:
+        raise InputError(f"{lay.path}: no polygon with an area in the file")
+    return replace(lay, features=tuple(features))
+
+
+def _has_name(f: Feature) -> bool:
+    return any(f.properties.get(k) is not None and str(f.properties.get(k)).strip() for k in NAME_FIELDS)
+
+
+def _choose(lay: Layer, feature: int | None, where: str | None) -> Feature:
+    """The one feature asked for, or the only one; else a one-line list of the first few."""
+    count = len(lay.features)
+    if feature is not None:
+        if not 1 <= feature <= count:
+            among = f" among those --where {where!r} selects" if where else ""
+            raise InputError(f"{lay.path}: --feature {feature} does not exist; the layer holds {count} parcel(s){among}, numbered from 1")
+        return lay.features[feature - 1]
+    if count == 1:
+        return lay.features[0]
+    listed = "; ".join(_describe(f, lay.path.stem) for f in lay.features[:LISTED])
+    more = f"; and {count - LISTED} more" if count > LISTED else ""
+    what = f"--where {where!r} selects {count} parcels" if where else f"the file holds {count} parcels"
+    raise InputError(f"{lay.path}: {what}; pick one with --feature N (from 1) or --where \"SQL\": {listed}{more}")
+
+
+def _describe(f: Feature, stem: str) -> str:
+    area = sum(abs(_GEOD.geometry_area_perimeter(shapely.orient_polygons(p))[0]) for p in f.polygons) / 10_000.0
+    named = f" {f.label(stem)}" if _has_name(f) else ""
+    return f"{f.number}{named} ({area:.2f} ha)"
+
+
+# ----------------------------------------------------------------------------
+# GDAL through pyogrio
+
+
+def _gdal_path(path: Path) -> str:
+    """The path GDAL opens: a File Geodatabase inside a zip is opened inside it."""
+    if path.suffix.lower() == ".zip":
         try:
             with zipfile.ZipFile(path) as z:
-                names = [n.lower() for n in z.namelist()]
+                names = z.namelist()
         except zipfile.BadZipFile:
             raise InputError(f"{path}: not a zip archive") from None
-        if any(n.endswith(".shp") for n in names):
-            return "shapefile"
-        if any(n.endswith(".kml") for n in names):
-            return "kmz"
-        raise InputError(f"{path}: the archive holds no .shp or .kml file")
-    head = _read_text(path)[:200].lstrip()
-    if head.startswith("{"):
-        return "geojson"
-    if head.startswith("<"):
-        return "kml"
-    return "wkt"
+        gdbs = sorted({n.split(".gdb/")[0] + ".gdb" for n in names if ".gdb/" in n.lower().replace(".GDB/", ".gdb/")})
+        if gdbs and not any(n.lower().endswith((".shp", ".kml", ".gpkg", ".geojson")) for n in names):
+            return f"/vsizip/{path}/{gdbs[0]}"
+        if not any(n.lower().endswith((".shp", ".kml", ".gpkg", ".geojson", ".fgb", ".gml", ".dxf")) for n in names):
+            raise InputError(f"{path}: the archive holds no .shp, .kml, .gpkg, .geojson or .gdb")
+    return str(path)
 
 
-def _read_text(path: Path) -> str:
+def _read_gdal(path: Path, driver: str | None, layer: str | None, where: str | None, crs: str | None, all_layers: bool) -> Layer:
+    import pyogrio
+    from pyogrio.errors import DataLayerError, DataSourceError, FieldError, GeometryError
+
+    source = _gdal_path(path)
+    if driver:
+        source = f"{driver}:{source}"
     try:
-        return path.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a text file (expected GeoJSON, KML or WKT)") from None
-    except OSError as e:
-        raise InputError(f"{path}: cannot be read ({e.__class__.__name__})") from None
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            layers = [(str(n), str(t)) for n, t in pyogrio.list_layers(source)]
+            info = pyogrio.read_info(source, layer=layers[0][0]) if layers else {}
+    except DataSourceError as e:
+        raise _unreadable(path, e) from None
+    if not layers:
+        raise InputError(f"{path}: the file holds no layer")
+    fmt = DRIVER_FORMATS.get(info.get("driver", ""), str(info.get("driver", "")).lower())
+    if fmt == "kml" and path.suffix.lower() == ".kmz":
+        fmt = "kmz"
+    names = [n for n, _ in layers]
+    if layer is not None:
+        if layer not in names:
+            raise InputError(f"{path}: no layer {layer!r}; the layers are {', '.join(names)}")
+        wanted = [layer]
+    else:
+        wanted = names
+    read: list[tuple[str, str, list[Feature], tuple[str, ...]]] = []
+    for name in wanted:
+        try:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", RuntimeWarning)
+                meta, fids, geoms, values = pyogrio.raw.read(source, layer=name, where=where, return_fids=True)
+        except (DataLayerError, FieldError, GeometryError) as e:
+            if where:
+                raise InputError(f"{path}: --where {where!r} is not a clause GDAL accepts here ({_first_line(e)})") from None
+            raise InputError(f"{path}: layer {name!r} cannot be read ({_first_line(e)})") from None
+        except DataSourceError as e:
+            raise _unreadable(path, e) from None
+        fields = [str(f) for f in meta["fields"]]
+        layer_crs = meta.get("crs") or crs
+        features: list[Feature] = []
+        unclosed = any("closed ring" in str(w.message) for w in caught)
+        for k in range(len(fids)):
+            polygons, notes = _polygons_of(geoms[k], path)
+            if not polygons:
+                continue
+            props = {f: _plain(values[j][k]) for j, f in enumerate(fields)}
+            features.append(Feature(0, int(fids[k]), tuple(polygons), props, notes))
+        layer_notes = ("closed an unclosed ring",) if unclosed else ()
+        if features:
+            read.append((name, layer_crs, features, layer_notes))
+    if not read:
+        kinds = ", ".join(sorted({t for _, t in layers})) or "nothing"
+        if where:
+            raise InputError(f"{path}: --where {where!r} selects no polygon feature")
+        raise InputError(f"{path}: no polygon in the file, so it is not a field boundary (its layers hold {kinds})")
+    if len(read) > 1 and not all_layers and fmt not in ("kml", "kmz"):
+        listed = ", ".join(f"{n} ({len(fs)} polygon features)" for n, _, fs, _ in read)
+        raise InputError(f"{path}: {len(read)} layers hold polygons; pick one with --layer NAME: {listed}")
+    # a KML's folders are GDAL layers: they are read as one, numbered in order
+    features = [replace(f, number=i + 1) for i, f in enumerate(f for _, _, fs, _ in read for f in fs)]
+    crs_names = {c for _, c, _, _ in read}
+    if len(crs_names) > 1:
+        raise InputError(f"{path}: its layers are in different coordinate systems ({', '.join(map(str, crs_names))})")
+    layer_crs = crs_names.pop()
+    features, crs_name = _to_lonlat(features, layer_crs, path)
+    notes = tuple(dict.fromkeys(n for _, _, _, ns in read for n in ns))
+    return Layer(path, read[0][0] if len(read) == 1 else "", fmt, crs_name, tuple(features), notes)
+
+
+def _first_line(e: Exception, path: Path | None = None) -> str:
+    text = str(e).strip().splitlines()
+    line = (text[0] if text else e.__class__.__name__).rstrip(".")
+    if path is not None:  # GDAL names the file; the message already does
+        line = line.replace(f"/vsizip/{path}", "").replace(str(path), "").replace("  ", " ")
+        line = line.replace("ERROR parsing kml :", "").replace(": ;", ";").strip(" :;")
+    return line
+
+
+#: What a file is called by its extension, for the message when GDAL cannot read it.
+KINDS = {
+    ".kml": "KML", ".kmz": "KMZ", ".gpkg": "GeoPackage", ".shp": "a shapefile", ".zip": "a zip archive GDAL reads",
+    ".fgb": "FlatGeobuf", ".gml": "GML", ".dxf": "DXF", ".gdb": "a File Geodatabase", ".geojson": "GeoJSON",
+    ".json": "GeoJSON",
+}
+
+
+def _unreadable(path: Path, e: Exception) -> InputError:
+    kind = KINDS.get(path.suffix.lower(), "a vector file GDAL reads")
+    return InputError(f"{path}: not {kind} ({_first_line(e, path)})")
+
+
+def _plain(value):
+    """An attribute value as JSON knows it."""
+    if value is None:
+        return None
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, (str, int, float, bool)):
+        return value
+    text = str(value)
+    return None if text in ("NaT", "nan") else text
+
+
+def _polygons_of(wkb, path: Path) -> tuple[list[Polygon], tuple[str, ...]]:
+    """The polygons of one feature's geometry; a closed polyline (DXF, GPX) is taken as a polygon."""
+    if wkb is None:
+        return [], ()
+    try:
+        geom = shapely.from_wkb(wkb)
+    except shapely.errors.GEOSException:
+        geom = shapely.from_wkb(wkb, on_invalid="fix")  # an unclosed ring, closed
+    if geom is None or geom.is_empty:
+        return [], ()
+    polygons = _polygon_parts(geom)
+    if polygons:
+        return polygons, ()
+    rings = [Polygon(g.coords) for g in _line_parts(geom) if g.is_closed and len(g.coords) >= 4]
+    rings = [r for r in rings if r.area > 0]
+    return rings, (("a closed polyline is taken as the boundary",) if rings else ())
 
 
 def _polygon_parts(geom) -> list[Polygon]:
@@ -109,11 +389,66 @@ def _polygon_parts(geom) -> list[Polygon]:
     return []
 
 
+def _line_parts(geom) -> list:
+    if geom.geom_type in ("LineString", "LinearRing"):
+        return [geom]
+    return [p for g in getattr(geom, "geoms", []) for p in _line_parts(g)]
+
+
+def _to_lonlat(features: list[Feature], crs_name: str | None, path: Path) -> tuple[list[Feature], str]:
+    """The features in WGS84 lon/lat; a file without a CRS must already be lon/lat."""
+    if not crs_name:
+        xy = np.concatenate([shapely.get_coordinates(p) for f in features for p in f.polygons])
+        if (np.abs(xy) > 1000).any():  # metres (a little past 180 or 90 is left to the range checks, with their hints)
+            k = int(np.argmax((np.abs(xy) > 1000).any(axis=1)))
+            raise InputError(
+                f"{path}: the file has no coordinate system and its coordinates ({xy[k, 0]:.1f}, {xy[k, 1]:.1f}) are not"
+                " lon/lat degrees; give the system with --crs (for example --crs EPSG:2154)"
+            )
+        return features, "EPSG:4326"
+    try:
+        source = pyproj.CRS.from_user_input(crs_name)
+    except pyproj.exceptions.CRSError:
+        raise InputError(f"{path}: its coordinate system {str(crs_name)[:60]!r} is not one pyproj knows") from None
+    name = _crs_label(source)
+    if source.equals(pyproj.CRS.from_epsg(4326), ignore_axis_order=True) or name == "OGC:CRS84":
+        return features, name
+    if source.is_geocentric:
+        raise InputError(f"{path}: its coordinate system {name} is geocentric, not a map projection or lon/lat")
+    transformer = pyproj.Transformer.from_crs(source, 4326, always_xy=True)
+
+    def lonlat(g):
+        return shapely.transform(g, lambda xy: np.column_stack(transformer.transform(xy[:, 0], xy[:, 1])))
+
+    out = [replace(f, polygons=tuple(lonlat(p) for p in f.polygons)) for f in features]
+    xy = np.concatenate([shapely.get_coordinates(p) for f in out for p in f.polygons])
+    if not np.isfinite(xy).all():
+        raise InputError(f"{path}: its coordinates do not reproject from {name} to lon/lat (outside the system's area?)")
+    use = source.area_of_use
+    if use is not None and not source.is_geographic:
+        lon, lat = xy.mean(axis=0)
+        margin = AREA_OF_USE_MARGIN_DEG
+        inside = use.south - margin <= lat <= use.north + margin and (
+            use.west - margin <= lon <= use.east + margin if use.west <= use.east else lon >= use.west - margin or lon <= use.east + margin
+        )
+        if not inside:
+            raise InputError(
+                f"{path}: in {name} its coordinates fall at lon {lon:.4f}, lat {lat:.4f}, outside the area the system is"
+                f" made for ({use.name}); is the file's coordinate system the right one?"
+            )
+    return out, name
+
+
+def _crs_label(crs: pyproj.CRS) -> str:
+    auth = crs.to_authority(min_confidence=70)
+    return f"{auth[0]}:{auth[1]}" if auth else crs.name
+
+
 # ----------------------------------------------------------------------------
-# GeoJSON (RFC 7946)
+# GeoJSON: parsed first, for a precise message when it is not JSON
 
 
-def _read_geojson(path: Path) -> RawField:
+def _check_json(path: Path) -> None:
     text = _read_text(path)
     try:
         data = json.loads(text)
@@ -121,205 +456,34 @@ def _read_geojson(path: Path) -> RawField:
         raise InputError(f"{path}: not GeoJSON (line {e.lineno}, column {e.colno}: {e.msg})") from None
     if not isinstance(data, dict) or "type" not in data:
         raise InputError(f"{path}: not GeoJSON (no 'type' member)")
-    features: list[tuple[dict, dict]] = []  # (geometry, properties)
-    kind = data["type"]
-    if kind == "FeatureCollection":
-        for f in data.get("features") or []:
-            if isinstance(f, dict) and isinstance(f.get("geometry"), dict):
-                features.append((f["geometry"], f.get("properties") or {}))
-    elif kind == "Feature":
-        if isinstance(data.get("geometry"), dict):
-            features.append((data["geometry"], data.get("properties") or {}))
-    else:
-        features.append((data, {}))
-    polygons: list[Polygon] = []
-    props: dict = {}
-    found: set[str] = set()
-    for geometry, properties in features:
-        found.add(str(geometry.get("type")))
-        try:
-            geom = shape(geometry)
-        except Exception as e:  # shapely raises several types for malformed coordinates
-            raise InputError(f"{path}: malformed {geometry.get('type')} geometry ({e})") from None
-        parts = _polygon_parts(geom)
-        if parts and not polygons:
-            props = dict(properties) if isinstance(properties, dict) else {}
-        polygons.extend(parts)
-    if not polygons:
-        kinds = ", ".join(sorted(found)) or "nothing"
-        raise InputError(f"{path}: no Polygon or MultiPolygon with coordinates in the GeoJSON (found {kinds})")
-    name = str(props.get("name") or path.stem)
-    return RawField(tuple(polygons), name, "geojson", props)
 
 
-# ----------------------------------------------------------------------------
-# KML / KMZ (OGC KML 2.2)
-
-
-def _local(tag: str) -> str:
-    return tag.rsplit("}", 1)[-1]
-
-
-def _children(el: ET.Element, name: str) -> list[ET.Element]:
-    return [c for c in el if _local(c.tag) == name]
-
-
-def _kml_ring(coords_text: str | None, where: str) -> list[tuple[float, float]]:
-    pts = []
-    for tup in (coords_text or "").split():
-        parts = tup.split(",")
-        if len(parts) < 2:
-            raise InputError(f"{where}: KML coordinate {tup!r} is not lon,lat[,alt]")
-        try:
-            pts.append((float(parts[0]), float(parts[1])))
-        except ValueError:
-            raise InputError(f"{where}: KML coordinate {tup!r} is not numeric") from None
-    return pts
-
-
-def _kml_rings(boundary: ET.Element) -> list[list[tuple[float, float]]]:
-    rings = []
-    for ring in boundary.iter():
-        if _local(ring.tag) == "LinearRing":
-            coords = _children(ring, "coordinates")
-            rings.append(coords[0].text if coords else "")
-    return rings
-
-
-def _parse_kml(text: str | bytes, path: Path, fmt: str) -> RawField:
+def _read_text(path: Path) -> str:
     try:
-        root = ET.fromstring(text)
-    except ET.ParseError as e:
-        raise InputError(f"{path}: not KML ({e})") from None
-    polygons: list[Polygon] = []
-    name = ""
-    for el in root.iter():
-        tag = _local(el.tag)
-        if tag == "name" and not name and el.text and el.text.strip():
-            name = el.text.strip()
-        if tag != "Polygon":
-            continue
-        outer = _children(el, "outerBoundaryIs")
-        if not outer:
-            raise InputError(f"{path}: a KML Polygon has no outerBoundaryIs")
-        shell = [_kml_ring(t, str(path)) for t in _kml_rings(outer[0])]
-        holes = [_kml_ring(t, str(path)) for b in _children(el, "innerBoundaryIs") for t in _kml_rings(b)]
-        if not shell or len(shell[0]) < 3 or any(len(h) < 3 for h in holes):
-            raise InputError(f"{path}: a KML ring has fewer than 3 points")
-        polygons.append(Polygon(shell[0], holes))
-    if not polygons:
-        raise InputError(f"{path}: no Polygon in the KML")
-    return RawField(tuple(polygons), name or path.stem, fmt, {})
-
-
-def _read_kml(path: Path) -> RawField:
-    try:
-        data = path.read_bytes()
+        return path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text file") from None
     except OSError as e:
         raise InputError(f"{path}: cannot be read ({e.__class__.__name__})") from None
-    return _parse_kml(data, path, "kml")
-
-
-def _read_kmz(path: Path) -> RawField:
-    try:
-        with zipfile.ZipFile(path) as z:
-            kmls = [n for n in z.namelist() if n.lower().endswith(".kml")]
-            if not kmls:
-                raise InputError(f"{path}: the KMZ holds no .kml file")
-            main = "doc.kml" if "doc.kml" in kmls else kmls[0]
-            data = z.read(main)
-    except zipfile.BadZipFile:
-        raise InputError(f"{path}: not a KMZ (zip) archive") from None
-    return _parse_kml(data, path, "kmz")
-
-
-# ----------------------------------------------------------------------------
-# ESRI Shapefile
-
-
-def _read_shapefile(path: Path) -> RawField:
-    import shapefile  # pyshp
-
-    prj: str | None = None
-    try:
-        if path.suffix.lower() == ".zip":
-            with zipfile.ZipFile(path) as z:
-                names = {n.lower(): n for n in z.namelist()}
-                shp = next(n for n in names if n.endswith(".shp"))
-                base = shp[:-4]
-                parts = {}
-                for ext in ("shp", "shx", "dbf"):
-                    if f"{base}.{ext}" in names:
-                        parts[ext] = io.BytesIO(z.read(names[f"{base}.{ext}"]))
-                if f"{base}.prj" in names:
-                    prj = z.read(names[f"{base}.prj"]).decode("utf-8", "replace")
-                reader = shapefile.Reader(**parts)
-                records = _shapes(reader, path)
-        else:
-            for cand in (path.with_suffix(".prj"), path.with_suffix(".PRJ")):
-                if cand.exists():
-                    prj = cand.read_text(encoding="utf-8", errors="replace")
-                    break
-            with shapefile.Reader(str(path)) as reader:
-                records = _shapes(reader, path)
-    except InputError:
-        raise
-    except zipfile.BadZipFile:
-        raise InputError(f"{path}: not a zip archive") from None
-    except Exception as e:  # pyshp raises ShapefileException, struct.error, ...
-        raise InputError(f"{path}: not a readable shapefile ({e.__class__.__name__}: {e})") from None
-    polygons: list[Polygon] = []
-    props: dict = {}
-    for geo, rec in records:
-        parts = _polygon_parts(shape(geo))
-        if parts and not polygons:
-            props = rec
-        polygons.extend(parts)
-    if not polygons:
-        raise InputError(f"{path}: the shapefile holds no polygons")
-    if prj:
-        polygons = _to_wgs84(polygons, prj, path)
-    name = str(props.get("name") or props.get("NAME") or path.stem)
-    return RawField(tuple(polygons), name, "shapefile", props)
-
-
-def _shapes(reader, path: Path) -> list[tuple[dict, dict]]:
-    out = []
-    fields = [f[0] for f in reader.fields[1:]] if reader.dbf else []
-    for sr in reader.iterShapeRecords() if reader.dbf else ((s, None) for s in reader.iterShapes()):
-        shp, rec = (sr.shape, sr.record) if reader.dbf else sr
-        if shp.shapeType == 0:  # a NULL shape: a record without geometry
-            continue
-        geo = shp.__geo_interface__
-        props = dict(zip(fields, list(rec))) if rec is not None else {}
-        out.append((geo, props))
-    return out
-
-
-def _to_wgs84(polygons: list[Polygon], prj: str, path: Path) -> list[Polygon]:
-    import pyproj
-
-    try:
-        crs = pyproj.CRS.from_wkt(prj)
-    except pyproj.exceptions.CRSError:
-        raise InputError(f"{path}: the .prj file is not a coordinate system pyproj understands") from None
-    wgs84 = pyproj.CRS.from_epsg(4326)
-    if crs.is_geographic and crs.ellipsoid and abs(crs.ellipsoid.semi_major_metre - 6378137.0) < 1.0:
-        return polygons  # WGS84-like lon/lat (also GRS80/ETRS89: metre-level differences)
-    tr = pyproj.Transformer.from_crs(crs, wgs84, always_xy=True)
-    import numpy as np
-
-    return [
-        shapely.transform(p, lambda xy: np.column_stack(tr.transform(xy[:, 0], xy[:, 1])))
-        for p in polygons
-    ]
 
 
 # ----------------------------------------------------------------------------
 # WKT
 
 
-def _read_wkt(path: Path) -> RawField:
+def _is_wkt(path: Path) -> bool:
+    if path.suffix.lower() == ".wkt":
+        return True
+    if path.is_dir() or path.suffix.lower() not in ("", ".txt"):
+        return False
+    try:
+        head = path.read_bytes()[:64].decode("utf-8-sig", "replace").lstrip().upper()
+    except OSError:
+        return False
+    return head.startswith(("POLYGON", "MULTIPOLYGON", "GEOMETRYCOLLECTION"))
+
+
+def _read_wkt(path: Path, crs: str | None) -> Layer:
     text = _read_text(path).strip()
     try:
         geom = shapely.from_wkt(text)
@@ -331,4 +495,84 @@ def _read_wkt(path: Path) -> RawField:
         if geom.is_empty:
             raise InputError(f"{path}: the WKT geometry is empty")
         raise InputError(f"{path}: the WKT is a {geom.geom_type}, not a POLYGON or MULTIPOLYGON")
-    return RawField(tuple(parts), path.stem, "wkt", {})
+    features, crs_name = _to_lonlat([Feature(1, 0, tuple(parts), {})], crs, path)
+    return Layer(path, "", "wkt", crs_name, tuple(features))
+
+
+# ----------------------------------------------------------------------------
+# cleaning: what GIS files carry that a boundary should not
+
+
+def clean(polygons: tuple[Polygon, ...]) -> tuple[tuple[Polygon, ...], tuple[str, ...]]:
+    """Polygons in 2D without repeated vertices or zero-area spikes, and what was removed, said in words."""
+    repeated = spikes = 0
+    out = []
+    for p in polygons:
+        p = shapely.force_2d(p)
+        rings = []
+        for ring in [p.exterior, *p.interiors]:
+            coords, r, s = _clean_ring(np.asarray(ring.coords))
+            repeated += r
+            spikes += s
+            rings.append(coords)
+        if len(rings[0]) < 3:
+            continue
+        out.append(Polygon(rings[0], [h for h in rings[1:] if len(h) >= 3]))
+    notes = []
+    if repeated:
+        notes.append(f"removed {repeated} repeated vertice{'s' if repeated > 1 else ''}")
+    if spikes:
+        notes.append(f"removed {spikes} zero-area spike{'s' if spikes > 1 else ''}")
+    return tuple(out), tuple(notes)
+
+
+def _clean_ring(coords: np.ndarray) -> tuple[np.ndarray, int, int]:
+    """A ring's vertices (open) without repeats or spikes, the count of each removed."""
+    pts = coords[:-1] if len(coords) > 1 and np.array_equal(coords[0], coords[-1]) else coords
+    repeated = spikes = 0
+    keep = [pts[0]] if len(pts) else []
+    for q in pts[1:]:
+        if np.array_equal(q, keep[-1]):
+            repeated += 1
+        else:
+            keep.append(q)
+    while len(keep) > 1 and np.array_equal(keep[0], keep[-1]):
+        keep.pop()
+        repeated += 1
+    pts = list(keep)
+    # a spike: the boundary goes out and comes straight back (the turn at a vertex is 180 degrees)
+    scale = math.cos(math.radians(float(np.mean([q[1] for q in pts])))) if pts and abs(pts[0][1]) <= 90 else 1.0
+    changed = True
+    while changed and len(pts) > 3:
+        changed = False
+        for i in range(len(pts)):
+            a, b, c = pts[i - 1], pts[i], pts[(i + 1) % len(pts)]
+            u = ((a[0] - b[0]) * scale, a[1] - b[1])
+            v = ((c[0] - b[0]) * scale, c[1] - b[1])
+            nu, nv = math.hypot(*u), math.hypot(*v)
+            if nu == 0 or nv == 0:
+                pts.pop(i)
+                repeated += 1
+                changed = True
+                break
+            cross = (u[0] * v[1] - u[1] * v[0]) / (nu * nv)
+            dot = u[0] * v[0] + u[1] * v[1]
+            if abs(cross) < 1e-9 and dot > 0:
+                pts.pop(i)
+                spikes += 1
+                changed = True
+                break
+    return np.asarray(pts), repeated, spikes
+
+
+__all__ = [
+    "DRIVER_FORMATS",
+    "FORMATS",
+    "Feature",
+    "Layer",
+    "RawField",
+    "clean",
+    "read_features",
+    "read_polygons",
+    "read_raw",
+]

@@ -453,7 +453,7 @@ def plan_fleet_field(
             options={"planner": str(planner), "time_limit": time_limit, "vehicle": names[k], "pattern": pattern,
                      "holes": holes, "candidates": tried},
         )
-        part_warnings = [w for w in part.warnings if not w.startswith("the boundary was repaired")]
+        part_warnings = [w for w in part.warnings if not w.startswith(("the boundary was repaired", "reading the boundary"))]
         if len(part.sorties) > 1:
             part_warnings.append(
                 f"{names[k]} flies {len(part.sorties)} sorties of at most {part.endurance_s / 60:.1f} min each"
@@ -463,6 +463,7 @@ def plan_fleet_field(
         field_plans.append(dataclasses.replace(part, warnings=tuple(part_warnings)))
     if fld.repaired:
         warnings.insert(0, f"the boundary was repaired with make_valid ({fld.repaired})")
+    warnings[:0] = [f"reading the boundary: {n}" for n in fld.notes]
     return FleetFieldPlan(
         field=fld, survey=surv, grid=fg, angle=choice, coverage=full_cov, fleet=fleet, owner=owner,
         plans=tuple(field_plans), names=tuple(names), endurance_s=tuple(v.endurance_s for v in vehicles),

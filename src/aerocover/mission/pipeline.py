@@ -142,6 +142,9 @@ class FieldPlan:
                 "holes": len(f.holes),
                 "excluded_zones": f.excluded,
                 "repaired": f.repaired,
+                "crs": f.crs,
+                "feature": f.feature,
+                "cleaned": list(f.notes),
                 "utm_epsg": f.projection.epsg,
                 "utm": f.projection.name,
             },
@@ -674,6 +677,7 @@ def make_field_plan(
         warnings.append(
             f"{crossing} leg(s) of the flight still pass over a no-fly hole (a take-off or landing point beside a hole?); check them on map.png"
         )
+    warnings += [f"reading the boundary: {n}" for n in fld.notes]
     if fld.repaired:
         warnings.append(f"the boundary was repaired with make_valid ({fld.repaired})")
     if fld.area_m2 < surv.photo_area_m2:
