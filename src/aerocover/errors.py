@@ -3,7 +3,8 @@
 :class:`InputError` (exit code 2) is bad input: a file that cannot be read, a
 value out of range. :class:`NoPathError` (exit code 3) says that no coverage
 path exists, or that a planner found none within its limits; ``proven`` tells
-the two apart.
+the two apart. :class:`OutputError` (exit code 4): the files could not be
+written, and none was.
 """
 
 from __future__ import annotations
@@ -19,6 +20,12 @@ class InputError(AerocoverError, ValueError):
     """Bad input, reported in one line with exit code 2."""
 
     exit_code = 2
+
+
+class OutputError(AerocoverError, OSError):
+    """The output could not be written (a read-only folder, a full disk), reported in one line with exit code 4."""
+
+    exit_code = 4
 
 
 class NoPathError(AerocoverError):

@@ -14,6 +14,14 @@ import tempfile
 from pathlib import Path
 from typing import Callable
 
+from .errors import OutputError
+
+
+def cannot_write(where: str | os.PathLike, e: OSError) -> OutputError:
+    """The one line that says a file or folder could not be written, and why (a full disk, a read-only folder)."""
+    why = e.strerror or e.__class__.__name__
+    return OutputError(f"{where}: cannot be written ({why[0].lower() + why[1:]}); nothing was written")
+
 
 def _umask() -> int:
     mask = os.umask(0o022)
@@ -28,19 +36,26 @@ def write_with_atomic(path: str | os.PathLike, writer: Callable[[Path], None]) -
     atomic; on any error it is removed and the destination is untouched.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    except OutputError:
+        raise
+    except OSError as e:
+        raise cannot_write(path, e) from None
     os.close(fd)
     try:
         # mkstemp makes the file private (0600); give it the usual mode of a new file
         os.chmod(tmp, 0o666 & ~_umask())
         writer(Path(tmp))
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
+        if isinstance(e, OSError) and not isinstance(e, OutputError):
+            raise cannot_write(path, e) from None
         raise
 
 
@@ -73,26 +88,36 @@ class AtomicDir:
         self.stage: Path | None = None
 
     def __enter__(self) -> Path:
-        parent = self.target.resolve().parent
-        parent.mkdir(parents=True, exist_ok=True)
-        self.stage = Path(tempfile.mkdtemp(prefix=f".{self.target.name}.", suffix=".part", dir=parent))
+        try:
+            parent = self.target.resolve().parent
+            parent.mkdir(parents=True, exist_ok=True)
+            self.stage = Path(tempfile.mkdtemp(prefix=f".{self.target.name}.", suffix=".part", dir=parent))
+        except OSError as e:
+            raise cannot_write(self.target, e) from None
         return self.stage
 
     def __exit__(self, exc_type, exc, tb) -> None:
         assert self.stage is not None
         try:
             if exc_type is None:
-                self.target.mkdir(parents=True, exist_ok=True)
-                for item in sorted(self.stage.rglob("*")):
-                    rel = item.relative_to(self.stage)
-                    dest = self.target / rel
-                    if item.is_dir():
-                        dest.mkdir(parents=True, exist_ok=True)
-                    else:
-                        dest.parent.mkdir(parents=True, exist_ok=True)
-                        os.replace(item, dest)
+                try:
+                    self.target.mkdir(parents=True, exist_ok=True)
+                    if not os.access(self.target, os.W_OK):
+                        raise PermissionError(13, "Permission denied")
+                    for item in sorted(self.stage.rglob("*")):
+                        rel = item.relative_to(self.stage)
+                        dest = self.target / rel
+                        if item.is_dir():
+                            dest.mkdir(parents=True, exist_ok=True)
+                        else:
+                            dest.parent.mkdir(parents=True, exist_ok=True)
+                            os.replace(item, dest)
+                except OSError as e:
+                    raise cannot_write(self.target, e) from None
         finally:
             shutil.rmtree(self.stage, ignore_errors=True)
+        if exc_type is not None and issubclass(exc_type, OSError) and not issubclass(exc_type, OutputError):
+            raise cannot_write(self.target, exc) from None
 
 
 #: The file in an output folder that records what aerocover wrote there, and for which field.

@@ -172,7 +172,8 @@ def stop_on_signals():
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``aerocover`` console script.
 
-    Exit codes: 0 done, 2 bad input, 3 no coverage path, 130 interrupted
+    Exit codes: 0 done, 2 bad input, 3 no coverage path, 4 the output could
+    not be written (a read-only folder, a full disk), 130 interrupted
     (SIGINT, Ctrl-C), 143 terminated (SIGTERM); interrupted runs write nothing.
     """
     allow_searches()
