@@ -39,3 +39,23 @@ def test_signal_mid_search_stops_cleanly(tmp_path, signum, code, word):
     assert "terminate called" not in err and "Traceback" not in err
     assert stopped_in < 20  # not the 120 s time limit
     assert not out.exists() and not list(tmp_path.glob(".m.*"))
+
+
+def test_thread_budget_holds_every_search_to_it():
+    from ortools.sat.python import cp_model
+
+    from aerocover.stopping import set_threads, solving, threads
+
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers = 8
+    set_threads(1)
+    try:
+        with solving(solver):
+            assert solver.parameters.num_workers == 1
+        assert threads(2) == 1
+        idle = cp_model.CpSolver()  # 0: CP-SAT's every core
+        with solving(idle):
+            assert idle.parameters.num_workers == 1
+    finally:
+        set_threads(None)
+    assert threads(2) == 2

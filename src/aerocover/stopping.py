@@ -19,6 +19,24 @@ from contextlib import contextmanager
 _LOCK = threading.Lock()
 _SOLVERS: dict[int, object] = {}
 _STOPPED = threading.Event()
+_THREADS: int | None = None
+
+
+def set_threads(n: int | None) -> None:
+    """Let every search use at most ``n`` threads (``None``: as many as each asks for).
+
+    A batch that plans one parcel per core sets 1, so that parcels running
+    side by side do not fight over the cores.
+    """
+    global _THREADS
+    if n is not None and n < 1:
+        raise ValueError("threads must be at least 1")
+    _THREADS = n
+
+
+def threads(wanted: int) -> int:
+    """How many threads a search that wants ``wanted`` may use."""
+    return wanted if _THREADS is None else max(1, min(wanted, _THREADS))
 
 
 @contextmanager
@@ -31,6 +49,8 @@ def solving(solver):
     Ctrl-C for itself, stop that one search and let the program go on.
     """
     solver.parameters.catch_sigint_signal = False
+    if _THREADS is not None:  # 0 is CP-SAT's "every core"
+        solver.parameters.num_workers = threads(solver.parameters.num_workers or _THREADS)
     with _LOCK:
         if _STOPPED.is_set():
             solver.parameters.max_time_in_seconds = 0.0

@@ -55,7 +55,7 @@ from . import register
 from .base import Callback, History, Result, Stop, make_result
 from .construct import ConstructParams, construct_paths, restart_deadline, surrogate_cost
 from .exact import FREE, NO_HEADING, SCALE, circuit_with_turns, heading_change, hint_path
-from ..stopping import solving
+from ..stopping import solving, threads
 
 
 
@@ -319,7 +319,7 @@ def improve(
     whole = grid.n <= params.whole_cells
     seed_stream = rng.spawn(1)[0]
     # windows in flight at once; one where a reproducible run is asked for
-    flight = 1 if whole or max_windows is not None else params.parallel
+    flight = 1 if whole or max_windows is not None else threads(params.parallel)
     pool = ThreadPoolExecutor(flight) if flight > 1 else None
 
     def solve_window(base: np.ndarray, moves: np.ndarray, inside: np.ndarray, seed: int, left: float):
