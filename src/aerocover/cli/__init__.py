@@ -24,7 +24,7 @@ from ..stopping import reset as allow_searches
 from ..stopping import stop_all, wait_all
 
 #: Subcommand modules, in the order ``aerocover --help`` lists them.
-COMMANDS = ["solve", "cameras", "plan"]
+COMMANDS = ["solve", "cameras", "plan", "batch"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -185,7 +185,8 @@ def main(argv: list[str] | None = None) -> int:
         wait_all()
         signum = getattr(e, "signum", signal.SIGINT)
         what = "interrupted" if signum == signal.SIGINT else "terminated"
-        print(f"aerocover: {what}; the searches were stopped and nothing was written", file=sys.stderr)
+        detail = getattr(e, "detail", None) or "the searches were stopped and nothing was written"
+        print(f"aerocover: {what}; {detail}", file=sys.stderr)
         return SIGNAL_EXIT.get(signum, 130)
 
 

@@ -46,14 +46,8 @@ def positive_int(text: str) -> int:
     return n
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("plan", help="plan a photo-survey mission over a field boundary", description=DESCRIPTION,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("field", help="field boundary: any vector file GDAL reads (GeoPackage, shapefile or .zip, KML/KMZ, GeoJSON,"
-                                 " FlatGeobuf, File Geodatabase, GML, DXF, ...) in the CRS it declares, or WKT")
-    p.add_argument("--out", required=True, metavar="DIR", help="folder for the mission files")
-    p.add_argument("--takeoff", metavar="LON,LAT", help="take-off point (default: the boundary vertex nearest the centroid)")
-    p.add_argument("--landing", metavar="LON,LAT", help="landing point (default: the take-off point)")
+def add_survey_arguments(p: argparse.ArgumentParser) -> None:
+    """The camera, survey, planning and mission options that ``plan`` and ``batch`` share."""
     g = p.add_argument_group("camera and survey")
     g.add_argument("--camera", default="phantom4rtk", help="preset name (see 'aerocover cameras') or W,H,PXW,PXH,F (default phantom4rtk)")
     alt = g.add_mutually_exclusive_group()
@@ -68,16 +62,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="photos: cells whose centres lie in the field, and more where their photos leave part unseen (default);"
                         " overlap: every cell that overlaps the field")
     g.add_argument("--max-cells", type=int, default=MAX_CELLS, metavar="N", help=f"refuse grids with more cells (default {MAX_CELLS})")
-    f = p.add_argument_group("field")
-    f.add_argument("--feature", type=positive_int, metavar="N",
-                   help="the parcel to plan in a file of several: its number from 1, in the layer's order")
-    f.add_argument("--where", metavar="SQL", help="the parcel to plan, by an OGR SQL clause on its attributes (\"ID_PARCEL = '123'\")")
-    f.add_argument("--layer", metavar="NAME", help="the layer to read, in a file of several (a GeoPackage, a File Geodatabase)")
-    f.add_argument("--crs", metavar="CRS", help="coordinate system of a file that declares none (EPSG:2154, ...); default lon/lat")
-    f.add_argument("--exclude", action="append", default=[], metavar="FILE", help="more no-fly zones (repeatable), never flown over")
-    f.add_argument("--holes", choices=HOLES, default="avoid",
-                   help="the field's own holes: avoid (no-fly, legs go round them; default) or overfly (no photos needed, legs may cross)")
-    f.add_argument("--repair", action="store_true", help="repair an invalid boundary with make_valid instead of refusing it")
     pl = p.add_argument_group("planning")
     pl.add_argument("--planner", default="auto", help="planner name (default auto)")
     pl.add_argument("--pattern", choices=PATTERNS, default="auto",
@@ -94,14 +78,36 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     pl.add_argument("--accel", type=float, default=None, metavar="M/S2", help="acceleration for flight times (default: the flight model's)")
     pl.add_argument("--flight-model", choices=list(FLIGHT_MODELS), default="arducopter",
                     help="flight times: arducopter (fitted to ArduPilot Copter, default) or point-mass (the earlier IRIS+ model)")
-    o = p.add_argument_group("output")
-    o.add_argument("--format", default="all", metavar="LIST", help=f"comma-separated subset of: {', '.join(OUTPUTS)} (default all)")
+    o = p.add_argument_group("mission")
     o.add_argument("--waypoints", choices=STYLES, default="compact",
                    help="compact: a waypoint where the heading changes, photos by distance (default); per-cell: a waypoint and a photo command at every cell")
     o.add_argument("--max-items", type=int, default=MAX_ITEMS, metavar="N",
                    help=f"refuse a mission of more items than the autopilot stores (default {MAX_ITEMS}, ArduPilot's)")
     o.add_argument("--trigger", choices=TRIGGERS, default="image",
                    help="camera command of per-cell waypoints: IMAGE_START_CAPTURE (image) or DO_DIGICAM_CONTROL")
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("plan", help="plan a photo-survey mission over a field boundary", description=DESCRIPTION,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("field", help="field boundary: any vector file GDAL reads (GeoPackage, shapefile or .zip, KML/KMZ, GeoJSON,"
+                                 " FlatGeobuf, File Geodatabase, GML, DXF, ...) in the CRS it declares, or WKT")
+    p.add_argument("--out", required=True, metavar="DIR", help="folder for the mission files")
+    p.add_argument("--takeoff", metavar="LON,LAT", help="take-off point (default: the boundary vertex nearest the centroid)")
+    p.add_argument("--landing", metavar="LON,LAT", help="landing point (default: the take-off point)")
+    f = p.add_argument_group("field")
+    f.add_argument("--feature", type=positive_int, metavar="N",
+                   help="the parcel to plan in a file of several: its number from 1, in the layer's order")
+    f.add_argument("--where", metavar="SQL", help="the parcel to plan, by an OGR SQL clause on its attributes (\"ID_PARCEL = '123'\")")
+    f.add_argument("--layer", metavar="NAME", help="the layer to read, in a file of several (a GeoPackage, a File Geodatabase)")
+    f.add_argument("--crs", metavar="CRS", help="coordinate system of a file that declares none (EPSG:2154, ...); default lon/lat")
+    f.add_argument("--exclude", action="append", default=[], metavar="FILE", help="more no-fly zones (repeatable), never flown over")
+    f.add_argument("--holes", choices=HOLES, default="avoid",
+                   help="the field's own holes: avoid (no-fly, legs go round them; default) or overfly (no photos needed, legs may cross)")
+    f.add_argument("--repair", action="store_true", help="repair an invalid boundary with make_valid instead of refusing it")
+    add_survey_arguments(p)
+    o = p.add_argument_group("output")
+    o.add_argument("--format", default="all", metavar="LIST", help=f"comma-separated subset of: {', '.join(OUTPUTS)} (default all)")
     o.add_argument("--geofence", action="store_true", help="put the field boundary into the plan's geofence (holes as exclusions)")
     o.add_argument("--overwrite", action="store_true",
                    help="replace the mission of another field in --out (by default such a folder is refused)")

@@ -517,7 +517,9 @@ def clean(polygons: tuple[Polygon, ...]) -> tuple[tuple[Polygon, ...], tuple[str
             rings.append(coords)
         if len(rings[0]) < 3:
             continue
-        out.append(Polygon(rings[0], [h for h in rings[1:] if len(h) >= 3]))
+        polygon = Polygon(rings[0], [h for h in rings[1:] if len(h) >= 3 and Polygon(h).area > 0])
+        if polygon.area > 0 or not polygon.is_valid:  # an invalid one is left to the checks, which say why
+            out.append(polygon)
     notes = []
     if repeated:
         notes.append(f"removed {repeated} repeated vertice{'s' if repeated > 1 else ''}")

@@ -1,0 +1,258 @@
+"""Plan every parcel of a layer on Dask: a local cluster of processes, or the cluster at a scheduler's address.
+
+The client streams the parcels (:func:`~aerocover.batch.parcels.iter_parcels`),
+skips those an earlier run planned from the same boundary, points and options
+(their ``parcel.json`` says so), and keeps a bounded number of tasks in
+flight, so that its memory does not grow with the layer. Each task plans one
+parcel (:func:`~aerocover.batch.task.plan_parcel`) and writes its folder;
+the client gathers the rows into ``batch.csv`` and ``batch.json`` and draws
+the overview. A worker that dies has its parcels rescheduled by Dask; an
+interrupted batch leaves the parcels it finished whole, and the rerun
+resumes.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import io as _io
+import json
+import logging
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterable
+
+from ..errors import InputError
+from ..io import write_text_atomic
+from .parcels import Parcel
+from .task import Job, done_before, failed_row, plan_parcel
+
+#: Columns of ``batch.csv``, in order.
+COLUMNS = ("id", "number", "name", "status", "area_ha", "cells", "photos", "turns", "flight_min", "sorties", "items",
+           "planner", "planner_status", "seconds", "error")
+
+#: The file that marks a folder as a batch's, with the options it was run with.
+BATCH_MANIFEST = ".aerocover-batch.json"
+
+
+@dataclass
+class BatchResult:
+    """What a batch did: one row per parcel, in the layer's order."""
+
+    rows: list[dict] = field(default_factory=list)
+    outlines: dict = field(default_factory=dict)  # id -> the parcel's lon/lat outline, simplified, as WKB
+    seconds: float = 0.0
+    workers: int = 0
+    dashboard: str | None = None
+
+    def count(self, status: str) -> int:
+        return sum(1 for r in self.rows if r.get("status") == status)
+
+    @property
+    def failed(self) -> int:
+        return self.count("failed")
+
+
+def options_sha(plan_kwargs: dict, formats: Iterable[str], dry_run: bool = False) -> str:
+    """A fingerprint of the options a parcel's plan depends on."""
+    text = json.dumps({"plan": plan_kwargs, "formats": sorted(formats), "dry_run": dry_run}, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def make_client(workers: int | None = None, scheduler: str | None = None):
+    """A Dask client: to the scheduler at ``scheduler``, else a local cluster of ``workers`` processes of one thread."""
+    import dask
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            return Client(scheduler, timeout="20s")
+        except OSError as e:
+            raise InputError(f"--scheduler {scheduler}: no Dask scheduler answers there ({e})") from None
+    n = workers or os.cpu_count() or 1
+    # workers that may start processes of their own: each parcel is planned in one, killed at its deadline
+    with dask.config.set({"distributed.worker.daemon": False, "distributed.admin.tick.limit": "30s"}):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, silence_logs=logging.ERROR,
+                               dashboard_address=":0")
+    return Client(cluster)
+
+
+def _has_dashboard() -> bool:
+    try:
+        import bokeh  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def run_batch(
+    parcels: Iterable[Parcel],
+    job: Job,
+    client,
+    *,
+    progress: Callable[[dict], None] | None = None,
+    in_flight: int | None = None,
+) -> BatchResult:
+    """Plan every parcel on ``client``'s cluster; the rows, in the parcels' order.
+
+    Parcels planned before from the same inputs are reported with their
+    earlier row (status ``planned``, ``resumed: true``). At most
+    ``in_flight`` tasks (default four per worker) wait or run at once.
+    """
+    from distributed import as_completed
+
+    t0 = time.perf_counter()
+    out = Path(job.out)
+    out.mkdir(parents=True, exist_ok=True)
+    workers = max(1, len(client.scheduler_info().get("workers", {})))
+    limit = in_flight or 4 * workers
+    rows: dict[int, dict] = {}
+    outlines: dict[str, bytes] = {}
+    counts = {"done": 0, "failed": 0, "running": 0, "resumed": 0, "seen": 0}
+    pending = as_completed()
+    waiting: dict = {}
+    stream = iter(parcels)
+    exhausted = False
+
+    def report():
+        if progress is not None:
+            progress(dict(counts, elapsed=time.perf_counter() - t0, exhausted=exhausted))
+
+    def take(row: dict, number: int):
+        rows[number] = row
+        counts["failed" if row.get("status") == "failed" else "done"] += 1
+
+    try:
+        while True:
+            while not exhausted and len(waiting) < limit:
+                parcel = next(stream, None)
+                if parcel is None:
+                    exhausted = True
+                    break
+                counts["seen"] += 1
+                if parcel.wkb is not None:
+                    outlines[parcel.id] = _outline(parcel)
+                earlier = None if parcel.error or job.dry_run else done_before(job, parcel)
+                if parcel.error:
+                    take(failed_row(parcel, parcel.error), parcel.number)
+                elif earlier is not None:
+                    take(dict(earlier, resumed=True), parcel.number)
+                    counts["resumed"] += 1
+                else:
+                    future = client.submit(plan_parcel, parcel, job, key=f"parcel-{parcel.number}-{parcel.id}-{job.options_sha[:8]}",
+                                           pure=False, retries=0)
+                    waiting[future] = parcel
+                    pending.add(future)
+            counts["running"] = len(waiting)
+            report()
+            if not waiting:
+                if exhausted:
+                    break
+                continue
+            future = next(pending)
+            parcel = waiting.pop(future)
+            try:
+                row = future.result()
+            except Exception as e:  # noqa: BLE001 - a task Dask gave up on (its workers died again and again)
+                row = failed_row(parcel, f"{e.__class__.__name__}: {str(e).splitlines()[0] if str(e) else ''}".rstrip(": "))
+            take(row, parcel.number)
+    finally:
+        for f in list(waiting):
+            f.cancel()
+        result = BatchResult([rows[k] for k in sorted(rows)], outlines, time.perf_counter() - t0, workers, _dashboard(client))
+        counts["running"] = 0
+        report()
+    return result
+
+
+def _outline(parcel: Parcel) -> bytes:
+    """The parcel's outline for the overview: simplified to about a metre, holes dropped."""
+    import shapely
+
+    return shapely.to_wkb(shapely.simplify(shapely.from_wkb(parcel.wkb), 1e-5, preserve_topology=True))
+
+
+def _dashboard(client) -> str | None:
+    try:
+        return client.dashboard_link if _has_dashboard() else None
+    except Exception:  # noqa: BLE001 - a cluster without one
+        return None
+
+
+def write_tables(result: BatchResult, out: str | os.PathLike, extra: dict | None = None) -> None:
+    """``batch.csv`` and ``batch.json`` in ``out``, each written atomically."""
+    out = Path(out)
+    buf = _io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=COLUMNS, extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for r in result.rows:
+        w.writerow({k: r.get(k, "") for k in COLUMNS})
+    write_text_atomic(out / "batch.csv", buf.getvalue())
+    doc = {
+        "parcels": len(result.rows),
+        "planned": result.count("planned"),
+        "gridded": result.count("gridded"),
+        "failed": result.failed,
+        "resumed": sum(1 for r in result.rows if r.get("resumed")),
+        "seconds": round(result.seconds, 2),
+        "workers": result.workers,
+        "flight_min": round(sum(r.get("flight_min") or 0 for r in result.rows), 3),
+        **(extra or {}),
+        "rows": result.rows,
+    }
+    write_text_atomic(out / "batch.json", json.dumps(doc, indent=1, ensure_ascii=False) + "\n")
+
+
+def check_folder(out: str | os.PathLike, source: str, overwrite: bool = False) -> None:
+    """Refuse an ``--out`` that holds a single field's mission (not a batch) unless ``overwrite``; record the batch."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"{out}: exists and is not a folder")
+    if (out / ".aerocover.json").exists() and not overwrite:
+        raise InputError(f"{out}: holds the mission of one field, not a batch; give another --out")
+    out.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(out / BATCH_MANIFEST, json.dumps({"source": Path(source).name}, indent=1) + "\n")
+
+
+class BatchProgress:
+    """A one-line progress report on stderr: parcels done, failed, running, and the time left."""
+
+    def __init__(self, stream=None, total: int | None = None, every: float = 0.5, clock=time.monotonic):
+        self.stream = stream or sys.stderr
+        self.total = total
+        self.every = every
+        self.clock = clock
+        self._last = -1e9
+        self.shown = False
+        self.finished = False
+
+    def __call__(self, c: dict) -> None:
+        now = self.clock()
+        final = c["exhausted"] and c["running"] == 0
+        if self.finished or (not final and now - self._last < self.every):
+            return
+        self.finished = final
+        self._last = now
+        self.stream.write("\r" + self.line(c) + ("\n" if final else ""))
+        self.stream.flush()
+        self.shown = not final
+
+    def line(self, c: dict) -> str:
+        total = self.total if self.total is not None else (c["seen"] if c["exhausted"] else None)
+        done = c["done"] + c["failed"]
+        head = f"parcels {done}/{total}" if total else f"parcels {done}"
+        eta = ""
+        planned_now = done - c["resumed"]
+        if total and planned_now > 0 and done < total:
+            left = c["elapsed"] / planned_now * (total - done)
+            eta = f", about {_clock(left)} left"
+        return f"{head}: {c['done']} planned ({c['resumed']} earlier), {c['failed']} failed, {c['running']} running{eta}   "
+
+
+def _clock(seconds: float) -> str:
+    m, s = divmod(int(seconds + 0.5), 60)
+    h, m = divmod(m, 60)
+    return f"{h}:{m:02d}:{s:02d}" if h else f"{m}:{s:02d}"

@@ -1,0 +1,210 @@
+"""One parcel, planned on a worker: the same pipeline as ``aerocover plan``, in a process of its own.
+
+:func:`plan_parcel` is the Dask task. It forks the planning from a fork
+server the worker starts once (with aerocover already imported), so that a
+parcel whose planning runs past its deadline is killed without taking the
+worker with it, and a crash in a solver fails one parcel only. The child
+writes the parcel's folder atomically (as ``aerocover plan`` does) and then
+its record, ``parcel.json``: the parcel is done once the record is there,
+which is what a rerun looks for. A child whose worker dies stops too.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+#: The record a planned parcel's folder holds: its row, and the fingerprints of what it was planned from.
+RECORD = "parcel.json"
+
+
+@dataclass(frozen=True)
+class Job:
+    """What every parcel of a batch shares: the output folder, the planning options, the limits."""
+
+    out: str
+    plan_kwargs: dict = field(default_factory=dict)
+    formats: tuple[str, ...] = ("all",)
+    timeout_s: float = 120.0
+    options_sha: str = ""
+    threads: int = 1
+    dry_run: bool = False
+    source: str = ""
+
+
+def record_path(job: Job, pid: str) -> Path:
+    return Path(job.out) / pid / RECORD
+
+
+def done_before(job: Job, parcel) -> dict | None:
+    """The row of a parcel planned by an earlier run from the same boundary, points and options, else ``None``."""
+    try:
+        rec = json.loads(record_path(job, parcel.id).read_text())
+    except (OSError, ValueError):
+        return None
+    if rec.get("input_sha") != parcel.input_sha() or rec.get("options_sha") != job.options_sha:
+        return None
+    return rec.get("row")
+
+
+def failed_row(parcel, error: str, seconds: float = 0.0) -> dict:
+    return {"id": parcel.id, "number": parcel.number, "name": parcel.name, "status": "failed", "error": error,
+            "seconds": round(seconds, 2)}
+
+
+def plan_parcel(parcel, job: Job) -> dict:
+    """Plan one parcel and write its folder; the row of ``batch.csv`` (status ``planned`` or ``failed``)."""
+    t0 = time.perf_counter()
+    if parcel.error:
+        return failed_row(parcel, parcel.error)
+    if multiprocessing.current_process().daemon:  # a worker that may not have children: plan here
+        return _run_here(parcel, job, t0)
+    ctx = _context()
+    receive, send = ctx.Pipe(duplex=False)
+    child = ctx.Process(target=_child, args=(send, parcel, job, os.getpid()), name=f"aerocover-parcel-{parcel.id}")
+    child.start()
+    send.close()
+    try:
+        if receive.poll(job.timeout_s):
+            try:
+                status, value = receive.recv()
+            except EOFError:
+                child.join(5)
+                return failed_row(parcel, f"the planning process died (exit code {child.exitcode})", time.perf_counter() - t0)
+        else:
+            child.kill()
+            return failed_row(parcel, f"stopped after {job.timeout_s:g} s, past its time limit and margin", time.perf_counter() - t0)
+    finally:
+        receive.close()
+        child.join(5)
+        if child.is_alive():
+            child.kill()
+            child.join()
+    return value if status == "ok" else failed_row(parcel, value, time.perf_counter() - t0)
+
+
+_CONTEXT = None
+_LOCK = threading.Lock()
+
+
+def _context():
+    """The worker's fork server, started once, with the planning modules loaded."""
+    global _CONTEXT
+    with _LOCK:
+        if _CONTEXT is None:
+            ctx = multiprocessing.get_context("forkserver")
+            ctx.set_forkserver_preload(["aerocover.batch.task", "aerocover.mission.pipeline"])
+            _CONTEXT = ctx
+    return _CONTEXT
+
+
+def _child(send, parcel, job: Job, worker_pid: int) -> None:
+    """In the child: plan, write, send the row (or the error's line)."""
+    threading.Thread(target=_die_with, args=(worker_pid,), daemon=True).start()
+    t0 = time.perf_counter()
+    try:
+        send.send(("ok", _plan_and_write(parcel, job, t0)))
+    except Exception as e:  # noqa: BLE001 - every failure of one parcel is that parcel's row
+        send.send(("failed", _line(e)))
+    finally:
+        send.close()
+
+
+def _die_with(pid: int) -> None:
+    """Stop this process once the worker that started it is gone (killed, restarted)."""
+    while True:
+        time.sleep(0.5)
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            os._exit(1)
+        except PermissionError:
+            pass
+
+
+def _run_here(parcel, job: Job, t0: float) -> dict:
+    """Plan in the worker itself, with the searches stopped at the deadline (no process to kill)."""
+    from ..stopping import reset, stop_all
+
+    timer = threading.Timer(job.timeout_s, stop_all)
+    timer.start()
+    try:
+        return _plan_and_write(parcel, job, t0)
+    except Exception as e:  # noqa: BLE001
+        return failed_row(parcel, _line(e), time.perf_counter() - t0)
+    finally:
+        timer.cancel()
+        reset()
+
+
+def _line(e: Exception) -> str:
+    from ..errors import AerocoverError, NoPathError
+
+    if isinstance(e, NoPathError):
+        return f"no coverage path: {e.reason}"
+    if isinstance(e, AerocoverError):
+        return str(e).splitlines()[0] if str(e) else e.__class__.__name__
+    return f"{e.__class__.__name__}: {str(e).splitlines()[0] if str(e) else ''}".rstrip(": ")
+
+
+def _plan_and_write(parcel, job: Job, t0: float) -> dict:
+    from ..field import from_geometry
+    from ..io import write_text_atomic
+    from ..mission import plan_field, write_outputs
+    from ..stopping import set_threads
+
+    set_threads(job.threads)
+    field = from_geometry(parcel.lonlat, name=parcel.name, source=f"{job.source} (parcel {parcel.id})", notes=parcel.notes,
+                          repair=bool(job.plan_kwargs.get("repair")))
+    if job.dry_run:
+        return _grid_row(parcel, field, job, t0)
+    kwargs = {k: v for k, v in job.plan_kwargs.items() if k not in ("repair", "exclude")}
+    plan = plan_field(field, takeoff=parcel.takeoff, landing=parcel.landing, **kwargs)
+    folder = Path(job.out) / parcel.id
+    write_outputs(plan, folder, list(job.formats), overwrite=True)
+    row = _row(parcel, plan.summary(), time.perf_counter() - t0)
+    write_text_atomic(folder / RECORD, json.dumps(
+        {"input_sha": parcel.input_sha(), "options_sha": job.options_sha, "row": row}, indent=1) + "\n")
+    return row
+
+
+def _row(parcel, s: dict, seconds: float) -> dict:
+    m = s["mission"]
+    return {
+        "id": parcel.id,
+        "number": parcel.number,
+        "name": parcel.name,
+        "status": "planned",
+        "area_ha": round(s["field"]["area_ha"], 4),
+        "cells": s["grid"]["cells"],
+        "photos": s["route"]["photos"],
+        "turns": s["path"]["turns"],
+        "flight_min": round(m["total_time_s"] / 60.0, 3),
+        "sorties": len(m["sorties"]) if m.get("sorties") else 1,
+        "items": m["items"],
+        "planner": s["planner"]["name"],
+        "planner_status": s["planner"]["status"],
+        "seconds": round(seconds, 2),
+        "error": "",
+        "warnings": len(s["warnings"]),
+    }
+
+
+def _grid_row(parcel, field, job: Job, t0: float) -> dict:
+    """A dry run: the parcel read and gridded as planning would, nothing planned or written."""
+    from ..cost import make_flight
+    from ..mission.pipeline import lay_grid, survey_for
+
+    k = job.plan_kwargs
+    surv = survey_for(k.get("camera", "phantom4rtk"), k.get("altitude_m"), k.get("gsd_cm"), k.get("front_overlap", 75.0),
+                      k.get("side_overlap", 70.0), k.get("allow_high", False))
+    flight = make_flight(k.get("flight_model", "arducopter"), k.get("speed", 5.0), k.get("accel"))
+    fg, _ = lay_grid(field, surv, k.get("grid_angle", "auto"), flight, connectivity=k.get("connectivity", 8),
+                     max_cells=k.get("max_cells", 5000), cells=k.get("cells", "photos"))
+    return {"id": parcel.id, "number": parcel.number, "name": parcel.name, "status": "gridded",
+            "area_ha": round(field.area_ha, 4), "cells": fg.n, "seconds": round(time.perf_counter() - t0, 2), "error": ""}

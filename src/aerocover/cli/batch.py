@@ -1,0 +1,174 @@
+"""``aerocover batch``: every parcel of a layer, planned on Dask, one folder each.
+
+    aerocover batch PARCELS --out DIR [--workers N | --scheduler tcp://HOST:8786] ...
+
+Exit codes: 0 every parcel planned, 5 the batch finished but some parcels
+failed (``batch.csv`` says why), 2 bad input (the layer, the options), 130
+and 143 interrupted (the finished parcels are kept; a rerun resumes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+
+from ..errors import InputError
+from ..mission import OUTPUTS, parse_formats
+from . import add_verbosity
+from .plan import add_survey_arguments, positive_int, survey_options
+
+#: Exit code of a batch that finished with some parcels failed.
+SOME_FAILED = 5
+
+DESCRIPTION = """Plan every parcel of a layer (any vector file GDAL reads) with the pipeline of 'aerocover plan',
+one task per parcel on a Dask cluster: local processes by default, or the cluster at --scheduler.
+Writes DIR/<parcel id>/ with each parcel's mission files, DIR/batch.csv, DIR/batch.json,
+DIR/overview.png and DIR/index.html. A rerun with the same inputs and options skips the parcels
+already planned and replans those whose boundary, points or options changed.
+
+exit codes: 0 every parcel planned; 5 finished, some parcels failed (see batch.csv);
+2 bad input; 130/143 interrupted (finished parcels kept, rerun resumes).
+
+example:
+  aerocover batch farm.gpkg --out out/farm --workers 2 --altitude 60 --time-limit 10
+"""
+
+
+def field_pair(text: str) -> tuple[str, str]:
+    """An argparse type: ``LON_FIELD,LAT_FIELD``."""
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != 2 or not all(parts):
+        raise argparse.ArgumentTypeError(f"{text!r} is not LON_FIELD,LAT_FIELD")
+    return parts[0], parts[1]
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("batch", help="plan every parcel of a layer, on Dask", description=DESCRIPTION,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("parcels", help="the parcels: a GeoPackage, FlatGeobuf, shapefile, ... layer (any vector file GDAL reads)")
+    p.add_argument("--out", required=True, metavar="DIR", help="folder for the parcels' folders and the batch's tables")
+    c = p.add_argument_group("cluster")
+    where = c.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=positive_int, metavar="N",
+                       help="local worker processes, one thread each (default: the machine's cores)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler to run on (tcp://HOST:8786) instead of local processes")
+    c.add_argument("--threads", type=positive_int, default=1, metavar="N", help="solver threads per parcel (default 1)")
+    c.add_argument("--parcel-timeout", type=float, metavar="S",
+                   help="seconds after which a parcel's planning is stopped and the parcel failed (default 3 x --time-limit + 60)")
+    lay = p.add_argument_group("parcels")
+    lay.add_argument("--layer", metavar="NAME", help="the layer to read, in a file of several")
+    lay.add_argument("--where", metavar="SQL", help="an OGR SQL clause on the attributes: only the parcels it selects")
+    lay.add_argument("--limit", type=positive_int, metavar="N", help="only the first N parcels (after --where)")
+    lay.add_argument("--id-field", metavar="FIELD", help="the attribute that names each parcel's folder (default: the feature id)")
+    lay.add_argument("--takeoff-fields", type=field_pair, metavar="LON_FIELD,LAT_FIELD",
+                     help="attributes of each parcel's take-off point (default takeoff_lon,takeoff_lat where the layer has them)")
+    lay.add_argument("--landing-fields", type=field_pair, metavar="LON_FIELD,LAT_FIELD",
+                     help="attributes of each parcel's landing point (default landing_lon,landing_lat; else the take-off)")
+    lay.add_argument("--crs", metavar="CRS", help="coordinate system of a layer that declares none")
+    lay.add_argument("--holes", choices=("avoid", "overfly"), default="avoid", help="the parcels' holes: avoid (default) or overfly")
+    lay.add_argument("--repair", action="store_true", help="repair invalid boundaries with make_valid instead of failing them")
+    add_survey_arguments(p)
+    o = p.add_argument_group("output")
+    o.add_argument("--format", default="all", metavar="LIST", help=f"each parcel's files, a subset of: {', '.join(OUTPUTS)} (default all)")
+    o.add_argument("--dry-run", action="store_true", help="read and grid every parcel, plan and write none (batch.csv has the cells)")
+    o.add_argument("--overwrite", action="store_true", help="use an --out that holds a single field's mission")
+    o.add_argument("--progress", choices=("auto", "always", "never"), default="auto",
+                   help="progress line on stderr (auto: on a terminal)")
+    add_verbosity(p)
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..batch import BatchProgress, Job, check_folder, iter_parcels, make_client, options_sha, run_batch
+    from ..batch import save_overview, write_index, write_tables
+
+    formats = parse_formats(args.format)
+    if args.time_limit is not None and not args.time_limit > 0:
+        raise InputError("--time-limit must be positive seconds")
+    if args.parcel_timeout is not None and not args.parcel_timeout > 0:
+        raise InputError("--parcel-timeout must be positive seconds")
+    args.exclude = []
+    kwargs = survey_options(args, None)
+    kwargs.pop("callback", None)
+    kwargs.pop("exclude", None)
+    timeout = args.parcel_timeout or 3 * float(args.time_limit) + 60.0
+    parcels_options = dict(layer=args.layer, where=args.where, id_field=args.id_field, takeoff_fields=args.takeoff_fields,
+                           landing_fields=args.landing_fields, crs=args.crs, limit=args.limit)
+    first = next(iter_parcels(args.parcels, **dict(parcels_options, limit=1)), None)  # the layer and fields checked now
+    if first is None:
+        raise InputError(f"{args.parcels}: no parcel to plan" + (f" (--where {args.where!r} selects none)" if args.where else ""))
+    check_folder(args.out, args.parcels, overwrite=args.overwrite)
+    job = Job(out=str(args.out), plan_kwargs=kwargs, formats=tuple(formats), timeout_s=timeout,
+              options_sha=options_sha(kwargs, formats, args.dry_run), threads=args.threads, dry_run=args.dry_run,
+              source=str(args.parcels))
+    show = args.progress == "always" or (args.progress == "auto" and sys.stderr.isatty() and not args.quiet)
+    progress = BatchProgress(total=_count(args)) if show else None
+    if getattr(args, "verbose", 0) < 2:  # Dask's own INFO lines are not the user's business
+        import distributed  # noqa: F401 - it sets its loggers' levels when imported
+
+        for name in ("distributed", "bokeh", "tornado"):
+            logging.getLogger(name).setLevel(logging.ERROR)
+    client = make_client(args.workers, args.scheduler)
+    try:
+        link = dashboard(client)
+        if link and not args.quiet:
+            print(f"aerocover: Dask dashboard at {link}", file=sys.stderr)
+        result = run_batch(iter_parcels(args.parcels, **parcels_options), job, client, progress=progress)
+    except BaseException as e:
+        if e.__class__.__name__ in ("KeyboardInterrupt", "Interrupted"):
+            e.detail = f"the parcels finished are kept whole in {args.out}; the same command resumes the batch"
+        raise
+    finally:
+        _close(client)
+    write_tables(result, args.out, {"source": str(args.parcels), "dry_run": args.dry_run})
+    if not args.dry_run:
+        save_overview(result, args.out)
+        write_index(result, args.out, title=f"aerocover batch: {args.parcels}")
+    if not args.quiet:
+        planned = result.count("gridded" if args.dry_run else "planned")
+        minutes = sum(r.get("flight_min") or 0 for r in result.rows)
+        resumed = sum(1 for r in result.rows if r.get("resumed"))
+        print(f"{len(result.rows)} parcels: {planned} {'gridded' if args.dry_run else 'planned'}"
+              + (f" ({resumed} by an earlier run)" if resumed else "")
+              + f", {result.failed} failed; {minutes:.1f} flight minutes; {result.seconds:.1f} s on {result.workers} worker(s)")
+        for r in result.rows:
+            if r.get("status") == "failed":
+                print(f"  failed  {r['id']}: {r.get('error')}")
+        print(f"  files   batch.csv, batch.json{'' if args.dry_run else ', overview.png, index.html'} and one folder per parcel in {args.out}")
+    return SOME_FAILED if result.failed else 0
+
+
+def dashboard(client) -> str | None:
+    """The Dask dashboard's address, where the cluster has one."""
+    from ..batch.run import _dashboard
+
+    return _dashboard(client)
+
+
+def _count(args) -> int | None:
+    """How many parcels the batch will see, where GDAL can tell without reading them."""
+    import pyogrio
+
+    from ..batch.parcels import choose_layer
+
+    if args.where:
+        return None
+    try:
+        source, name = choose_layer(args.parcels, args.layer)
+        n = int(pyogrio.read_info(source, layer=name).get("features", -1))
+    except Exception:  # noqa: BLE001 - only the progress line's total
+        return None
+    if n < 0:
+        return None
+    return min(n, args.limit) if args.limit else n
+
+
+def _close(client) -> None:
+    cluster = getattr(client, "cluster", None)
+    try:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    except Exception:  # noqa: BLE001 - shutting down: nothing more to report
+        pass

@@ -1,0 +1,266 @@
+"""``aerocover batch``: the parcels of a layer on a local Dask cluster of two processes.
+
+What is checked against an independent truth: the missions are those
+``aerocover plan`` writes for each parcel alone; every parcel is planned
+once and its folder is whole after a worker is killed or the batch is
+interrupted; a rerun skips what is done and replans what changed; bad rows
+fail with their reasons while the rest plan.
+"""
+
+import csv
+import json
+from dataclasses import replace
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pyogrio.raw
+import pyproj
+import pytest
+import shapely
+from shapely.geometry import Polygon, box
+
+from aerocover.batch import Job, iter_parcels, make_client, options_sha, run_batch
+from aerocover.cli import main
+
+FILES = ("mission.plan", "mission.waypoints", "summary.json", "parcel.json")
+OPTIONS = ["--altitude", "40", "--planner", "construct", "--time-limit", "1", "--format", "plan,waypoints,summary"]
+L93 = pyproj.Transformer.from_crs(4326, 2154, always_xy=True)
+
+
+def _parcel(k: int) -> Polygon:
+    """The k-th parcel of a small farm in western France: 70 to 110 m by 50 m, in a row of fields."""
+    lon = -0.2950 + 0.0016 * (k % 10)
+    lat = 45.5150 + 0.0008 * (k // 10)
+    w = (70 + 4 * (k % 11)) / (111_320 * np.cos(np.radians(lat)))
+    return box(lon, lat, lon + w, lat + 50 / 111_130)
+
+
+def _write_layer(path, polys, *, names=None, takeoffs=None):
+    geoms = np.array([None if p is None else shapely.to_wkb(shapely.transform(p, lambda xy: np.column_stack(L93.transform(xy[:, 0], xy[:, 1]))))
+                      for p in polys], dtype=object)
+    n = len(polys)
+    names = names or [f"parcel {k + 1}" for k in range(n)]
+    codes = [f"F{k + 1:03d}" for k in range(n)]
+    tk = takeoffs or [None] * n
+    fields = [np.array(names, dtype=object), np.array(codes, dtype=object),
+              np.array([t[0] if t else np.nan for t in tk]), np.array([t[1] if t else np.nan for t in tk])]
+    if path.exists():
+        path.unlink()
+    pyogrio.raw.write(str(path), geoms, fields, fields=["name", "code", "takeoff_lon", "takeoff_lat"], geometry_type="Polygon",
+                      crs="EPSG:2154", driver="GPKG", layer="parcels")
+    return path
+
+
+@pytest.fixture(scope="module")
+def client():
+    c = make_client(workers=2)
+    yield c
+    cluster = c.cluster
+    c.close()
+    cluster.close()
+
+
+@pytest.fixture
+def farm(tmp_path):
+    polys = [_parcel(k) for k in range(20)]
+    corner = polys[3].exterior.coords[0]
+    takeoffs = [None] * 20
+    takeoffs[3] = (round(corner[0], 7), round(corner[1], 7))  # this one's take-off is in its attributes
+    return _write_layer(tmp_path / "farm.gpkg", polys, takeoffs=takeoffs), polys, takeoffs
+
+
+def _job(out, **kw):
+    kwargs = dict(camera="phantom4rtk", altitude_m=40.0, planner="construct", time_limit=1.0, seed=0)
+    formats = ("plan", "waypoints", "summary")
+    return Job(out=str(out), plan_kwargs=kwargs, formats=formats, options_sha=options_sha(kwargs, formats), **kw)
+
+
+def _rows(out):
+    with open(out / "batch.csv", newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _whole(folder):
+    return all((folder / name).is_file() and (folder / name).stat().st_size > 0 for name in FILES)
+
+
+def test_batch_gives_the_missions_plan_gives_each_parcel(farm, tmp_path, capsys):
+    path, polys, _ = farm
+    out = tmp_path / "batch"
+    code = main(["batch", str(path), "--out", str(out), "--workers", "2", "--id-field", "code", *OPTIONS, "-q"])
+    assert code == 0
+    rows = _rows(out)
+    assert [r["id"] for r in rows] == [f"F{k + 1:03d}" for k in range(20)]
+    assert {r["status"] for r in rows} == {"planned"}
+    for k in (0, 3, 7, 12, 19):  # each against the parcel planned alone, as a person would
+        alone = tmp_path / f"alone{k}"
+        points = ["--takeoff", "{:.7f},{:.7f}".format(*polys[3].exterior.coords[0])] if k == 3 else []
+        assert main(["plan", str(path), "--feature", str(k + 1), "--out", str(alone), *points, *OPTIONS, "-q"]) == 0
+        batch = out / f"F{k + 1:03d}"
+        assert (batch / "mission.waypoints").read_text() == (alone / "mission.waypoints").read_text()
+        s = json.loads((batch / "summary.json").read_text())
+        assert s["route"]["photos"] == int(rows[k]["photos"]) and s["grid"]["cells"] == int(rows[k]["cells"])
+    tk = json.loads((out / "F004" / "summary.json").read_text())["mission"]["takeoff"]
+    assert tk == pytest.approx(list(polys[3].exterior.coords[0]), abs=1e-7)
+    doc = json.loads((out / "batch.json").read_text())
+    assert doc["parcels"] == 20 and doc["planned"] == 20 and doc["failed"] == 0
+    assert (out / "overview.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    page = (out / "index.html").read_text()
+    assert all(f'id="parcel-F{k + 1:03d}"' in page for k in range(20))
+    assert "http://" not in page and "https://" not in page  # nothing from the network
+
+
+def test_rerun_skips_finished_parcels_and_replans_a_changed_one(farm, tmp_path, client):
+    path, polys, takeoffs = farm
+    out = tmp_path / "b"
+    first = run_batch(iter_parcels(path, id_field="code", limit=8), _job(out), client)
+    assert first.count("planned") == 8
+    stamp = {k: (out / f"F{k + 1:03d}" / "parcel.json").stat().st_mtime_ns for k in range(8)}
+    again = run_batch(iter_parcels(path, id_field="code", limit=8), _job(out), client)
+    assert all(r.get("resumed") for r in again.rows)
+    moved = list(polys)
+    moved[5] = shapely.affinity.scale(polys[5], 1.3, 1.0)
+    _write_layer(path, moved, takeoffs=takeoffs)
+    third = run_batch(iter_parcels(path, id_field="code", limit=8), _job(out), client)
+    replanned = [r["id"] for r in third.rows if not r.get("resumed")]
+    assert replanned == ["F006"]
+    assert (out / "F006" / "parcel.json").stat().st_mtime_ns > stamp[5]
+    assert all((out / f"F{k + 1:03d}" / "parcel.json").stat().st_mtime_ns == stamp[k] for k in range(8) if k != 5)
+    # other options: every parcel replanned
+    other = run_batch(iter_parcels(path, id_field="code", limit=3), replace(_job(out), options_sha="other"), client)
+    assert not any(r.get("resumed") for r in other.rows)
+
+
+def test_bad_parcels_are_reported_and_the_rest_plan(tmp_path, capsys):
+    good = [_parcel(k) for k in range(4)]
+    bowtie = Polygon([(-0.29, 45.52), (-0.289, 45.5205), (-0.289, 45.52), (-0.29, 45.5205)])  # self-intersecting
+    sliver = Polygon([(-0.29, 45.521), (-0.2895, 45.521), (-0.2890, 45.521), (-0.29, 45.521)])  # a line, once reprojected a sliver
+    far = _parcel(30)
+    polys = [good[0], bowtie, good[1], None, sliver, good[2], far, good[3]]
+    takeoffs = [None] * len(polys)
+    takeoffs[6] = (-0.20, 45.52)  # some 7 km away
+    path = _write_layer(tmp_path / "mixed.gpkg", polys, takeoffs=takeoffs)
+    out = tmp_path / "m"
+    code = main(["batch", str(path), "--out", str(out), "--workers", "2", *OPTIONS])
+    assert code == 5  # finished, some failed
+    rows = {r["number"]: r for r in _rows(out)}
+    assert [rows[str(k)]["status"] for k in range(1, 9)] == ["planned", "failed", "planned", "failed", "failed", "planned",
+                                                             "failed", "planned"]
+    assert "self-intersection" in rows["2"]["error"]
+    assert "no polygon" in rows["4"]["error"]
+    assert "no photo cell overlaps the field" in rows["5"]["error"]
+    assert "from the field" in rows["7"]["error"]
+    printed = capsys.readouterr().out
+    assert printed.count("failed  ") == 4
+    for r in rows.values():
+        folder = out / r["id"]
+        assert _whole(folder) if r["status"] == "planned" else not folder.exists()
+
+
+def test_a_parcel_past_its_deadline_is_stopped_and_failed(tmp_path, client):
+    big = box(-0.30, 45.50, -0.28, 45.51)  # 174 ha at 40 m: 9,500 cells, some 45 s of planning on a quiet core
+    path = _write_layer(tmp_path / "two.gpkg", [big, _parcel(0)])
+    out = tmp_path / "t"
+    t0 = time.monotonic()
+    job = replace(_job(out), timeout_s=15.0, plan_kwargs=dict(_job(out).plan_kwargs, max_cells=100000))
+    result = run_batch(iter_parcels(path), job, client)
+    assert time.monotonic() - t0 < 60
+    first, second = result.rows
+    assert first["status"] == "failed" and "stopped after 15 s" in first["error"]
+    assert second["status"] == "planned"
+    assert not (out / first["id"]).exists()
+
+
+def test_a_worker_killed_mid_batch(farm, tmp_path):
+    path = farm[0]
+    c = make_client(workers=2)
+    try:
+        pids = c.run(os.getpid)
+        victim = sorted(pids.values())[0]
+        killed = []
+
+        def kill_once(counts):
+            if counts["done"] >= 3 and not killed:
+                os.kill(victim, signal.SIGKILL)
+                killed.append(victim)
+
+        out = tmp_path / "k"
+        result = run_batch(iter_parcels(path, id_field="code", limit=12), _job(out), c, progress=kill_once)
+    finally:
+        cluster = c.cluster
+        c.close()
+        cluster.close()
+    assert killed
+    assert [r["id"] for r in result.rows] == [f"F{k + 1:03d}" for k in range(12)]
+    assert all(r["status"] == "planned" for r in result.rows)
+    assert all(_whole(out / r["id"]) for r in result.rows)
+    staged = [p for p in out.iterdir() if p.name.startswith(".") and p.name.endswith(".part")]
+    assert staged == []
+
+
+def test_interrupted_batch_keeps_finished_parcels_and_resumes(farm, tmp_path):
+    path = farm[0]
+    out = tmp_path / "i"
+    cmd = [sys.executable, "-m", "aerocover", "batch", str(path), "--out", str(out), "--workers", "2", "--id-field", "code",
+           "--limit", "10", *OPTIONS]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(list(out.glob("*/parcel.json"))) < 3:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert "interrupted" in err and "resumes" in err
+    finished = sorted(p.parent.name for p in out.glob("*/parcel.json"))
+    assert 3 <= len(finished) < 10
+    for name in finished:
+        assert _whole(out / name)
+    again = subprocess.run(cmd + ["-q"], capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    doc = json.loads((out / "batch.json").read_text())
+    resumed = sorted(r["id"] for r in doc["rows"] if r.get("resumed"))
+    assert set(finished) <= set(resumed) and doc["planned"] == 10
+
+
+def test_batch_bad_input_is_one_line(tmp_path, capsys):
+    path = _write_layer(tmp_path / "f.gpkg", [_parcel(0)])
+    out = tmp_path / "o"
+    for words, message in [
+        (["--id-field", "nope"], "--id-field 'nope' is not a field"),
+        (["--takeoff-fields", "a,b"], "--takeoff-fields a,b: no field 'a'"),
+        (["--where", "code = 'none'"], "no parcel to plan"),
+        (["--where", "cod = 1"], "not a clause GDAL accepts"),
+        (["--layer", "roads"], "no layer 'roads'"),
+    ]:
+        assert main(["batch", str(path), "--out", str(out), *words]) == 2
+        err = capsys.readouterr().err
+        assert message in err and err.count("\n") == 1
+        assert not out.exists()
+
+
+def test_index_page_in_headless_chromium(farm, tmp_path, client):
+    import shutil
+
+    browser = shutil.which("chromium") or shutil.which("chromium-browser") or shutil.which("google-chrome")
+    if browser is None:
+        pytest.skip("no Chromium on this machine (Debian: apt install chromium)")
+    from aerocover.batch import save_overview, write_index, write_tables
+
+    path = farm[0]
+    out = tmp_path / "h"
+    job = replace(_job(out), formats=("waypoints", "summary", "png"))
+    result = run_batch(iter_parcels(path, id_field="code", limit=6), job, client)
+    write_tables(result, out)
+    save_overview(result, out)
+    write_index(result, out)
+    run = subprocess.run([browser, "--headless", "--no-sandbox", "--disable-gpu", "--enable-logging=stderr", "--v=0",
+                          "--dump-dom", (out / "index.html").as_uri()], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr[-2000:]
+    dom = run.stdout
+    assert all(f'id="parcel-F{k + 1:03d}"' in dom for k in range(6))
+    console = [line for line in run.stderr.splitlines() if "CONSOLE" in line or "Failed to load resource" in line]
+    assert console == []
