@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -67,3 +69,96 @@ def camera_replay(loader) -> tuple[np.ndarray, np.ndarray]:
                 shots.append(wps[-1])
             step, travelled = float(it.param1), 0.0
     return np.array(wps), np.array(shots)
+
+
+@dataclass(frozen=True)
+class FieldTruth:
+    """A field as its GeoJSON file gives it, projected by pyproj alone: what mission files are checked against.
+
+    ``lonlat`` is the file's polygon (holes included), ``epsg`` its UTM zone
+    as pyproj's database names it for the centroid, ``m`` the polygon in
+    metres of that zone; none of it comes from aerocover.
+    """
+
+    lonlat: object
+    epsg: int
+    m: object
+
+    def to_m(self, lon, lat) -> np.ndarray:
+        """``(n, 2)`` metres of lon/lat degrees."""
+        x, y = _transformer(4326, self.epsg).transform(np.asarray(lon, float), np.asarray(lat, float))
+        return np.column_stack((np.atleast_1d(x), np.atleast_1d(y)))
+
+    def to_lonlat(self, xy) -> np.ndarray:
+        """``(n, 2)`` lon/lat degrees of metres in the zone."""
+        xy = np.asarray(xy, float).reshape(-1, 2)
+        lon, lat = _transformer(self.epsg, 4326).transform(xy[:, 0], xy[:, 1])
+        return np.column_stack((lon, lat))
+
+    @property
+    def holes_m(self) -> list:
+        import shapely
+
+        parts = getattr(self.m, "geoms", [self.m])
+        return [shapely.Polygon(r) for p in parts for r in p.interiors]
+
+
+def _transformer(src: int, dst: int):
+    import pyproj
+
+    return pyproj.Transformer.from_crs(src, dst, always_xy=True)
+
+
+def field_truth(path: Path) -> FieldTruth:
+    """The field of a one-feature GeoJSON file, read with json and shapely and projected with pyproj."""
+    import shapely
+    from pyproj.aoi import AreaOfInterest
+    from pyproj.database import query_utm_crs_info
+    from shapely.geometry import shape
+
+    data = json.loads(Path(path).read_text())
+    geom = data["features"][0]["geometry"] if data.get("type") == "FeatureCollection" else data
+    lonlat = shape(geom)
+    c = lonlat.centroid
+    zones = query_utm_crs_info(datum_name="WGS 84", area_of_interest=AreaOfInterest(c.x, c.y, c.x, c.y))
+    epsg = int(zones[0].code)
+    fwd = _transformer(4326, epsg)
+    m = shapely.transform(lonlat, lambda xy: np.column_stack(fwd.transform(xy[:, 0], xy[:, 1])))
+    return FieldTruth(lonlat=lonlat, epsg=epsg, m=m)
+
+
+def footprints(xy_m: np.ndarray, along_m: float, across_m: float, angle_deg: float) -> np.ndarray:
+    """Rectangles (shapely, metres) ``along_m`` along the bearing ``angle_deg`` (clockwise from north) and
+    ``across_m`` across it, centred on each point: the photos a camera takes there, flying that way."""
+    import math
+
+    import shapely
+
+    b = math.radians(angle_deg)
+    u = np.array([math.sin(b), math.cos(b)])
+    v = np.array([-u[1], u[0]])
+    c = np.asarray(xy_m, float).reshape(-1, 2)
+    corners = [c + sa * along_m / 2 * u + sb * across_m / 2 * v for sa, sb in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+    return shapely.polygons(np.stack(corners, axis=1))
+
+
+class MissionItems:
+    """MAVSDK's imported mission items behind pymavlink's loader interface (``count``, ``wp``), for
+    :func:`camera_replay`: row 0 stands for home, which MAVSDK's import leaves out; positions in degrees."""
+
+    def __init__(self, items):
+        from types import SimpleNamespace
+
+        rows = [SimpleNamespace(command=16, frame=0, x=0.0, y=0.0, z=0.0, param1=0.0, param2=0.0, param3=0.0, param4=0.0)]
+        for i in items:
+            pos = i.frame == 3
+            rows.append(SimpleNamespace(command=i.command, frame=i.frame, x=i.x * 1e-7 if pos else i.x,
+                                        y=i.y * 1e-7 if pos else i.y, z=i.z, param1=i.param1, param2=i.param2,
+                                        param3=i.param3, param4=i.param4))
+        self._rows = rows
+
+    def count(self) -> int:
+        return len(self._rows)
+
+    def wp(self, k: int):
+        return self._rows[k]

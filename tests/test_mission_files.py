@@ -19,17 +19,23 @@ from aerocover.mission.model import (
     NAV_WAYPOINT,
 )
 
-from fieldplan_support import HOLES, camera_replay
+from fieldplan_support import HOLES, MissionItems, camera_replay, field_truth, footprints
 
 TAKEOFF = (23.80505, 58.84381)  # 60 m south-west of the field
+LANDING = (23.81000, 58.84500)  # 45 m east of it
+SPEED = 6.5  # not the default, so that a writer that ignores it is caught
+ALTITUDE = 80.0
+
+#: The field as its file gives it, projected by pyproj: what the files are checked against.
+TRUTH = field_truth(HOLES)
 
 
 @pytest.fixture(scope="module")
 def planned(tmp_path_factory):
     out = tmp_path_factory.mktemp("mission")
     # wavefront: deterministic whatever the machine's load, so every run checks the same mission (with detours)
-    plan = plan_field(HOLES, camera="phantom4rtk", altitude_m=80, planner="wavefront", time_limit=5, takeoff=TAKEOFF,
-                      waypoints="per-cell")
+    plan = plan_field(HOLES, camera="phantom4rtk", altitude_m=ALTITUDE, planner="wavefront", time_limit=5,
+                      takeoff=TAKEOFF, landing=LANDING, speed=SPEED, waypoints="per-cell")
     write_outputs(plan, out, geofence=True)
     return plan, out
 
@@ -37,7 +43,8 @@ def planned(tmp_path_factory):
 @pytest.fixture(scope="module")
 def compacted(tmp_path_factory):
     out = tmp_path_factory.mktemp("compact")
-    plan = plan_field(HOLES, camera="phantom4rtk", altitude_m=80, planner="wavefront", time_limit=5, takeoff=TAKEOFF)
+    plan = plan_field(HOLES, camera="phantom4rtk", altitude_m=ALTITUDE, planner="wavefront", time_limit=5,
+                      takeoff=TAKEOFF, landing=LANDING, speed=SPEED)
     write_outputs(plan, out, geofence=True)
     return plan, out
 
@@ -50,23 +57,82 @@ def test_all_files_written(planned):
     assert (out / "map.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+# ----------------------------------------------------------------------------
+# the items read back, against what the field, the grid and the request say (never the writer's items)
+
+
+def truth_photos_m(plan) -> np.ndarray:
+    """Metres, in pyproj's UTM zone of the field, of the cells the route photographs, in flight order.
+
+    The cell centres in the grid's own metres go through pyproj (the zone
+    of the field's file), not through the mission's lon/lat: a writer that
+    swaps, shifts or reorders its coordinates is then caught."""
+    cells = plan.route.cells[plan.route.photo]
+    assert sorted(cells.tolist()) == list(range(plan.grid.n))  # every cell once
+    lonlat = TRUTH.to_lonlat(plan.grid.centres_m[cells])
+    return TRUTH.to_m(lonlat[:, 0], lonlat[:, 1])
+
+
+def check_mission_read_back(rows, plan, tol_m: float) -> None:
+    """What the autopilot would fly, as a reader gave it (``rows``: pymavlink's loader or :class:`MissionItems`).
+
+    - take-off (22) at the take-off point asked for, climbing to the altitude asked for;
+    - the speed (178): ground speed (param 1 = 1) of the speed asked for;
+    - the photos, replayed as the camera takes them, on the photographed cells' centres in flight order;
+    - every waypoint on a cell centre or a detour point out of every hole, at the altitude asked for;
+    - every photo inside the field or with its footprint on it, none in a hole;
+    - no leg through a hole (the holes are avoided), landing (21) at the landing point asked for.
+    """
+    n = rows.count()
+    first, speed = rows.wp(1), rows.wp(2)
+    assert (first.command, first.frame) == (NAV_TAKEOFF, 3) and first.z == pytest.approx(ALTITUDE)
+    assert np.hypot(*(TRUTH.to_m(first.y, first.x) - TRUTH.to_m(*TAKEOFF))[0]) <= tol_m
+    assert (speed.command, speed.param1, speed.param2) == (178, 1.0, SPEED)
+    approach, land = rows.wp(n - 2), rows.wp(n - 1)
+    assert (approach.command, land.command) == (NAV_WAYPOINT, NAV_LAND)
+    assert approach.z == pytest.approx(ALTITUDE) and land.z == pytest.approx(0.0)
+    for it in (approach, land):
+        assert np.hypot(*(TRUTH.to_m(it.y, it.x) - TRUTH.to_m(*LANDING))[0]) <= tol_m
+    middle = [rows.wp(k) for k in range(3, n - 2)]
+    assert {it.command for it in middle} <= {NAV_WAYPOINT, IMAGE_START_CAPTURE, DO_SET_CAM_TRIGG_DIST}
+    wps = np.array([(it.y, it.x) for it in middle if it.command == NAV_WAYPOINT])
+    assert all(it.z == pytest.approx(ALTITUDE) for it in middle if it.command == NAV_WAYPOINT)
+
+    want = truth_photos_m(plan)
+    _, shots = camera_replay(rows)
+    got = TRUTH.to_m(shots[:, 0], shots[:, 1])
+    assert got.shape == want.shape
+    assert np.hypot(*(got - want).T).max() <= tol_m
+
+    holes = shapely.union_all(TRUTH.holes_m)
+    wp_m = TRUTH.to_m(wps[:, 0], wps[:, 1])
+    centres = TRUTH.to_m(*TRUTH.to_lonlat(plan.grid.centres_m).T)
+    detour = np.linalg.norm(wp_m[:, None] - centres[None], axis=2).min(axis=1) > tol_m
+    assert len(TRUTH.holes_m) == 3  # (so that the checks of holes are not empty)
+    assert not shapely.intersects_xy(holes, wp_m[detour, 0], wp_m[detour, 1]).any()
+
+    s = plan.survey
+    photos = footprints(got, s.footprint_along_m, s.footprint_across_m, plan.grid.angle_deg)
+    assert shapely.intersects(photos, TRUTH.m).all()
+    assert not shapely.intersects_xy(holes, got[:, 0], got[:, 1]).any()
+
+    # the fixtures avoid the holes (the default)
+    flown = np.vstack([TRUTH.to_m(*TAKEOFF), wp_m, TRUTH.to_m(*LANDING)])
+    legs = shapely.linestrings(np.stack([flown[:-1], flown[1:]], axis=1))
+    assert shapely.length(shapely.intersection(legs, holes)).max() <= 0.5
+
+
 def test_wpl_read_by_pymavlink(planned):
     from pymavlink import mavwp
 
     plan, out = planned
-    items = plan.mission.items()
     loader = mavwp.MAVWPLoader()
-    n = loader.load(str(out / "mission.waypoints"))
-    assert n == len(items) + 1  # home row first
-    home = loader.wp(0)
-    assert (home.x, home.y) == pytest.approx((TAKEOFF[1], TAKEOFF[0]), abs=1e-7)
-    for k, it in enumerate(items, start=1):
-        wp = loader.wp(k)
-        assert (wp.command, wp.frame) == (it.command, it.frame)
-        if it.is_position:
-            assert wp.x == pytest.approx(it.params[4], abs=1e-7)
-            assert wp.y == pytest.approx(it.params[5], abs=1e-7)
-            assert wp.z == pytest.approx(it.params[6], abs=1e-4)
+    loader.load(str(out / "mission.waypoints"))
+    home = loader.wp(0)  # the take-off point
+    assert home.command == NAV_WAYPOINT and (home.y, home.x) == pytest.approx(TAKEOFF, abs=1e-8)
+    check_mission_read_back(loader, plan, tol_m=0.002)  # 8 decimals: about 1 mm
+    cameras = [loader.wp(k) for k in range(loader.count()) if loader.wp(k).command == IMAGE_START_CAPTURE]
+    assert len(cameras) == plan.grid.n and all(c.param3 == 1 for c in cameras)  # one single shot a cell
 
 
 def test_wpl_layout(planned):
@@ -98,16 +164,55 @@ def _mavsdk_import(path):
 def test_plan_imported_by_mavsdk(planned):
     plan, out = planned
     data = _mavsdk_import(out / "mission.plan")
-    items = plan.mission.items()
-    assert len(data.mission_items) == len(items)
-    for got, it in zip(data.mission_items, items):
-        assert (got.command, got.frame) == (it.command, it.frame)
-        if it.is_position:
-            assert abs(got.x - it.params[4] * 1e7) <= 1.0
-            assert abs(got.y - it.params[5] * 1e7) <= 1.0
-            assert got.z == pytest.approx(it.params[6], abs=1e-3)
-    # the field as an inclusion fence and its three holes as exclusions
-    assert len(data.geofence_items) > 0
+    check_mission_read_back(MissionItems(data.mission_items), plan, tol_m=0.02)  # degrees * 1e7: about 1 cm
+
+
+def fence_rings(pairs: list[list[float]]) -> shapely.Polygon:
+    return shapely.Polygon([(lon, lat) for lat, lon in pairs])
+
+
+def check_fence(inclusions: list, exclusions: list, tol_m: float) -> None:
+    """The fence polygons (lon/lat) are the field's outline and its holes, as the field's file gives them."""
+    outer = shapely.Polygon(TRUTH.lonlat.exterior)
+    holes = [shapely.Polygon(r) for r in TRUTH.lonlat.interiors]
+    assert len(inclusions) == 1 and len(exclusions) == len(holes) == 3
+
+    def same(fence: shapely.Polygon, ring: shapely.Polygon) -> bool:
+        a, b = (shapely.transform(g, lambda xy: TRUTH.to_m(xy[:, 0], xy[:, 1])) for g in (fence, ring))
+        return (len(fence.exterior.coords) == len(ring.exterior.coords)
+                and shapely.hausdorff_distance(a, b) <= tol_m
+                and a.symmetric_difference(b).area <= tol_m * b.length)
+
+    assert same(inclusions[0], outer)
+    assert sorted(next(k for k, h in enumerate(holes) if same(e, h)) for e in exclusions) == [0, 1, 2]
+
+
+def test_geofence_is_the_field_and_its_holes(planned):
+    plan, out = planned
+    fence = json.loads((out / "mission.plan").read_text())["geoFence"]["polygons"]
+    check_fence([fence_rings(p["polygon"]) for p in fence if p["inclusion"]],
+                [fence_rings(p["polygon"]) for p in fence if not p["inclusion"]], tol_m=1e-6)
+    # as MAVSDK reads it: NAV_FENCE_POLYGON_VERTEX_INCLUSION (5001) and _EXCLUSION (5002), param 1 the vertex count
+    items, rings = list(_mavsdk_import(out / "mission.plan").geofence_items), {5001: [], 5002: []}
+    while items:
+        k = int(items[0].param1)
+        ring, items = items[:k], items[k:]
+        assert len({(i.command, i.param1) for i in ring}) == 1
+        rings[ring[0].command].append(fence_rings([[i.x * 1e-7, i.y * 1e-7] for i in ring]))
+    check_fence(rings[5001], rings[5002], tol_m=0.02)
+
+
+def test_fence_check_sees_a_moved_vertex():
+    # the check of the fence fails when one vertex is 1 m off, or a hole is missing
+    outer = list(TRUTH.lonlat.exterior.coords)[:-1]
+    holes = [shapely.Polygon(r) for r in TRUTH.lonlat.interiors]
+    moved = outer.copy()
+    moved[5] = (moved[5][0] + 1.0 / 57_800, moved[5][1])  # 1 m east at 58.8 N
+    with pytest.raises(AssertionError):
+        check_fence([shapely.Polygon(moved)], holes, tol_m=0.02)
+    with pytest.raises(AssertionError):
+        check_fence([shapely.Polygon(outer)], holes[:2] + holes[:1], tol_m=0.02)
+    check_fence([shapely.Polygon(outer)], holes[::-1], tol_m=1e-6)
 
 
 def test_plan_layout(planned):
@@ -190,9 +295,13 @@ def test_csv_rows(planned):
         rows = list(csv.DictReader(fh))
     assert len(rows) == len(plan.mission.cells) + 2
     assert rows[0]["role"] == "takeoff" and rows[-1]["role"] == "landing"
-    lat = np.array([float(r["latitude"]) for r in rows[1:-1]])
-    assert lat == pytest.approx(plan.mission.lonlat[:, 1], abs=1e-8)
-    assert sum(r["photo"] == "1" for r in rows) == plan.grid.n
+    ends = TRUTH.to_m([float(rows[k]["longitude"]) for k in (0, -1)], [float(rows[k]["latitude"]) for k in (0, -1)])
+    assert np.hypot(*(ends - TRUTH.to_m(*np.transpose([TAKEOFF, LANDING]))).T).max() <= 0.002
+    photos = [r for r in rows if r["photo"] == "1"]
+    got = TRUTH.to_m([float(r["longitude"]) for r in photos], [float(r["latitude"]) for r in photos])
+    assert np.hypot(*(got - truth_photos_m(plan)).T).max() <= 0.002  # the photographed cells, in flight order
+    # its UTM columns are the same zone's metres
+    assert np.hypot(*(np.array([(float(r["x_m"]), float(r["y_m"])) for r in photos]) - got).T).max() <= 0.002
 
 
 def test_no_leg_over_a_hole(planned):
@@ -271,9 +380,20 @@ def test_compact_and_per_cell_photograph_the_same_places(planned, compacted):
         assert dd.min() < 1e-3
 
 
+def test_compact_wpl_read_by_pymavlink(compacted):
+    # the photos by distance, replayed from the file, fall on the cell centres: the steps are right
+    from pymavlink import mavwp
+
+    plan, out = compacted
+    loader = mavwp.MAVWPLoader()
+    loader.load(str(out / "mission.waypoints"))
+    check_mission_read_back(loader, plan, tol_m=0.002)
+
+
 def test_compact_plan_imported_by_mavsdk(compacted):
     plan, out = compacted
     data = _mavsdk_import(out / "mission.plan")
+    check_mission_read_back(MissionItems(data.mission_items), plan, tol_m=0.02)
     cmds = [i.command for i in data.mission_items]
     assert IMAGE_START_CAPTURE not in cmds and DO_SET_CAM_TRIGG_DIST in cmds
     n_wp = cmds.count(NAV_WAYPOINT) - 1  # less the approach above the landing point
