@@ -20,7 +20,7 @@ from aerocover.fleet.field import (  # noqa: E402
 )
 from aerocover.grid import components  # noqa: E402
 
-from fieldplan_support import EXAMPLE, planner  # noqa: E402
+from fieldplan_support import EXAMPLE, camera_replay, field_truth, planner  # noqa: E402
 
 # Two yards beside the bundled vineyard (fr_vineyard_rpg2022_846, 0.78 ha).
 NORTH = "3.19636,43.38180"
@@ -100,6 +100,30 @@ def test_waypoints_read_back_with_pymavlink(fleet_plan, tmp_path):
         camera = [w for w in rows if w.command == 206]
         assert len(camera) == int(p.mission.photo.sum()) and all(w.param3 == 1 for w in camera)
         assert (rows[0].x, rows[0].y) == pytest.approx((p.mission.takeoff[1], p.mission.takeoff[0]), abs=1e-7)
+
+
+def test_waypoint_files_photograph_every_cell_once(fleet_plan, tmp_path):
+    # the photos each vehicle's file takes (read by pymavlink, replayed as the camera takes them) against the
+    # fleet's grid put through pyproj: each cell once, by the vehicle that owns it, and nowhere else
+    mavwp = pytest.importorskip("pymavlink.mavwp")
+    truth = field_truth(EXAMPLE)
+    centres = truth.to_m(*truth.to_lonlat(fleet_plan.grid.centres_m).T)
+    write_fleet_outputs(fleet_plan, tmp_path, "waypoints")
+    seen = []
+    for k, (takeoff, landing) in enumerate([(SOUTH, SOUTH), (NORTH, NORTH)]):
+        loader = mavwp.MAVWPLoader()
+        loader.load(str(tmp_path / f"uav{k + 1}" / "mission.waypoints"))
+        _, shots = camera_replay(loader)
+        d = np.linalg.norm(truth.to_m(shots[:, 0], shots[:, 1])[:, None] - centres[None], axis=2)
+        cells = d.argmin(axis=1)
+        assert d.min(axis=1).max() <= 0.002
+        assert sorted(cells.tolist()) == np.flatnonzero(fleet_plan.owner == k).tolist()
+        seen += cells.tolist()
+        rows = [loader.wp(i) for i in range(loader.count())]
+        for row, point in ((rows[1], takeoff), (rows[-1], landing)):
+            lon, lat = map(float, point.split(","))
+            assert np.hypot(*(truth.to_m(row.y, row.x) - truth.to_m(lon, lat))[0]) <= 0.002
+    assert sorted(seen) == list(range(fleet_plan.grid.n))
 
 
 def test_endurance_from_a_fleet_file_gives_sorties(tmp_path):
