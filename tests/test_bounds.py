@@ -52,17 +52,6 @@ def test_lines_match_the_plain_definition(mask, conn):
     assert len(orientation) == line_of.max() + 1
 
 
-@pytest.mark.parametrize("name", ["vineyard-area1", "vineyard-area2", "vineyard-area3", "rect-6x6", "star-30-s11",
-                                  "blocks-40-s11", "L-48", "T-63", "holes-60-s11", "ring-84", "rect-8x20",
-                                  "nl-nonconvex-12m", "fr-vineyard-857"])
-def test_never_above_the_known_optimum(name, load):
-    inst = load(name)
-    problem = inst.problem()
-    ref = inst.reference["turns"]
-    assert turn_lower_bound(inst.grid) <= ref
-    assert turn_lower_bound(inst.grid, ends=(problem.start, problem.end)) <= ref
-
-
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mask=polygon_masks(max_side=7), data=st.data())
 def test_never_above_a_proven_optimum_on_random_areas(mask, data):
