@@ -114,20 +114,46 @@ def test_interrupted_run_leaves_no_file(tmp_path, capsys, monkeypatch):
     assert [p.name for p in tmp_path.iterdir()] in ([], ["out"])
 
 
+class _Clock:
+    """A clock that moves only when told to."""
+
+    def __init__(self) -> None:
+        self.now = 100.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
 def test_progress_bar_only_after_a_second():
+    import io
+
+    clock = _Clock()
+    # the timer thread would tick once an hour: the test ticks, by a clock of its own
+    quick = io.StringIO()
+    with Progress(10.0, stream=quick, clock=clock, every=3600) as p:
+        clock.now += 0.9
+        p.tick()
+    assert quick.getvalue() == "" and not p.shown
+    slow = io.StringIO()
+    with Progress(10.0, stream=slow, clock=clock, every=3600) as p:
+        p.callback(3, 123.4)
+        clock.now += 2.5
+        p.tick()
+    assert slow.getvalue() == "\raerocover: planning [######..................]   2.5 / 10 s, best 123.4   \n"
+
+
+def test_progress_bar_is_redrawn_by_its_timer_thread():
     import io
     import time
 
-    quick = io.StringIO()
-    with Progress(10.0, stream=quick, delay=0.5):
-        time.sleep(0.1)
-    assert quick.getvalue() == ""
-    slow = io.StringIO()
-    with Progress(10.0, stream=slow, delay=0.05, every=0.02) as p:
-        p.callback(3, 123.4)
-        time.sleep(0.2)
-    text = slow.getvalue()
-    assert text.startswith("\raerocover: planning [") and "best 123.4" in text and text.endswith("\n")
+    clock = _Clock()
+    out = io.StringIO()
+    with Progress(None, stream=out, clock=clock, every=0.01) as p:
+        clock.now += 5.0
+        waited = time.monotonic() + 30  # a safety net: the thread ticks every 10 ms
+        while not p.shown and time.monotonic() < waited:
+            time.sleep(0.01)
+    assert out.getvalue().startswith("\raerocover: planning   5.0 s   ") and out.getvalue().endswith("\n")
 
 
 def test_same_seed_same_mission(tmp_path, capsys):

@@ -60,12 +60,12 @@ def test_version_and_no_command(capsys):
 
 def test_progress_bar_shows_the_time_spent_and_the_best():
     import io
-    import time
 
     from aerocover.cli.plan import Progress
 
-    bar = Progress(10.0, stream=io.StringIO())
-    bar._t0 = time.perf_counter() - 5.0  # five seconds into a ten-second limit
+    now = [0.0]
+    bar = Progress(10.0, stream=io.StringIO(), clock=lambda: now[0])
+    now[0] = 5.0  # five seconds into a ten-second limit
     bar.callback(3, 123.4)
     line = bar.line()
     assert "[############............]" in line and "/ 10 s" in line and "best 123.4" in line

@@ -99,12 +99,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 class Progress:
     """A one-line progress bar on stderr, shown once planning has run for ``delay`` seconds.
 
-    The planners report ``callback(iteration, best)``; a timer thread redraws
-    the line, so that a planner that is quiet for a while still shows time
-    passing.
+    The planners report ``callback(iteration, best)``; a timer thread calls
+    :meth:`tick` every ``every`` seconds, so that a planner that is quiet for
+    a while still shows time passing. Time spent is read from ``clock``
+    (seconds; tests pass a clock of their own).
     """
 
-    def __init__(self, limit: float | None, stream=None, delay: float = 1.0, every: float = 0.25):
+    def __init__(self, limit: float | None, stream=None, delay: float = 1.0, every: float = 0.25,
+                 clock=time.perf_counter):
         self.limit = limit
         self.stream = stream or sys.stderr
         self.delay = delay
@@ -112,16 +114,17 @@ class Progress:
         self.best: float | None = None
         self.iterations = 0
         self.shown = False
+        self._clock = clock
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._loop, daemon=True)
-        self._t0 = 0.0
+        self._t0 = clock()
 
     def callback(self, iteration: int, best: float) -> None:
         self.iterations = iteration
         self.best = best
 
     def __enter__(self) -> "Progress":
-        self._t0 = time.perf_counter()
+        self._t0 = self._clock()
         self._thread.start()
         return self
 
@@ -133,7 +136,7 @@ class Progress:
             self.stream.flush()
 
     def line(self) -> str:
-        t = time.perf_counter() - self._t0
+        t = self._clock() - self._t0
         width = 24
         if self.limit:
             done = min(t / self.limit, 1.0)
@@ -144,15 +147,17 @@ class Progress:
         best = f", best {self.best:.1f}" if self.best is not None else ""
         return f"\raerocover: planning {head}{best}   "
 
-    def _loop(self) -> None:
-        if self._stop.wait(self.delay):
+    def tick(self) -> None:
+        """Redraw the line, once planning has run for ``delay`` seconds."""
+        if self._clock() - self._t0 < self.delay:
             return
-        while True:
-            self.shown = True
-            self.stream.write(self.line())
-            self.stream.flush()
-            if self._stop.wait(self.every):
-                return
+        self.shown = True
+        self.stream.write(self.line())
+        self.stream.flush()
+
+    def _loop(self) -> None:
+        while not self._stop.wait(self.every):
+            self.tick()
 
 
 def survey_options(args: argparse.Namespace, progress: "Progress | None") -> dict:
