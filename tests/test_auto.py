@@ -14,20 +14,30 @@ def test_auto_is_registered_with_its_parts():
     assert {"auto", "construct", "lns"} <= set(available())
 
 
+#: Where CP-SAT is to prove an area, it may take this long (a safety net: it takes well under a second).
+SAFETY = 60.0
+
+
 def test_small_areas_are_proven_by_cp_sat(load):
-    problem = load("vineyard-area3").problem(CostModel(objective="turns"))
-    result = solve(problem, "auto", rng=0, stop=Stop(time_limit=20))
+    inst = load("vineyard-area3")
+    problem = inst.problem(CostModel(objective="turns"))
+    # the head start is long enough that the proof, not the clock, ends it
+    result = solve(problem, "auto", rng=0, params=AutoParams(head_start=SAFETY), stop=Stop(time_limit=SAFETY))
     assert result.planner == "auto"
-    assert result.status == "optimal" and result.turns == 11
+    assert result.status == "optimal" and result.turns == inst.reference["turns"]
     assert result.extra["ran"] == ["construct", "exact"]
     assert "CP-SAT proved optimal" in result.message
 
 
 def test_areas_above_exact_cells_skip_cp_sat(load):
-    problem = load("vineyard-area3").problem(CostModel(objective="turns"))
-    result = solve(problem, "auto", rng=0, params=AutoParams(exact_cells=10), stop=Stop(time_limit=3))
+    inst = load("vineyard-area3")
+    problem = inst.problem(CostModel(objective="turns"))
+    result = solve(problem, "auto", rng=0, params=AutoParams(exact_cells=10),
+                   stop=Stop(time_limit=SAFETY, max_iterations=1))
     assert result.extra["ran"] == ["construct", "lns"]
-    assert result.turns >= 11
+    # 25 cells: LNS's one window is the whole area, solved exactly
+    assert result.extra["windows"] == 1
+    assert result.status == "optimal" and result.turns == inst.reference["turns"]
 
 
 def test_large_areas_are_constructed_and_improved():
@@ -38,7 +48,7 @@ def test_large_areas_are_constructed_and_improved():
     start = tuple(rc[np.argmin(rc[:, 1])].tolist())
     end = tuple(rc[np.argmax(rc[:, 1])].tolist())
     problem = make_problem(grid, start, end, CostModel(objective="turns"))
-    result = solve(problem, "auto", rng=0, stop=Stop(time_limit=4))
+    result = solve(problem, "auto", rng=0, stop=Stop(time_limit=2))  # no iteration limit: the heats run
     assert grid.n > 200
     assert result.extra["ran"] == ["construct", "lns"]
     assert "LNS" in result.message
@@ -63,9 +73,15 @@ def test_one_start_per_sweep_axis_the_cheapest_first(load):
 
 
 def test_a_target_stops_the_search_early(load):
-    problem = load("rect-6x6").problem(CostModel(objective="turns"))
-    result = solve(problem, "auto", rng=0, stop=Stop(time_limit=30, target=10))
-    assert result.turns == 10 and result.runtime < 30
+    # the constructed path CP-SAT starts from already has rect-8x20's optimum
+    # of 14 turns; without a target CP-SAT takes about 2 s to prove it
+    inst = load("rect-8x20")
+    optimum = inst.reference["turns"]
+    problem = inst.problem(CostModel(objective="turns"))
+    result = solve(problem, "auto", rng=0, params=AutoParams(head_start=SAFETY),
+                   stop=Stop(time_limit=SAFETY, target=optimum), bound=False)
+    assert result.turns == optimum
+    assert result.status == "feasible" and "reached the target" in result.message
 
 
 def test_the_default_budget_grows_with_the_area():
@@ -84,25 +100,34 @@ def test_bad_parameters_are_input_errors():
 
 
 def test_cp_sat_runs_beside_lns_after_its_head_start(load):
-    problem = load("star-30-s11").problem(CostModel(objective="turns"))
-    result = solve(problem, "auto", rng=0, params=AutoParams(head_start=0.0), stop=Stop(time_limit=20))
+    # holes-60 takes CP-SAT about a second, so it cannot be done before LNS starts
+    inst = load("holes-60-s11")
+    optimum = inst.reference["turns"]
+    problem = inst.problem(CostModel(objective="turns"))
+    result = solve(problem, "auto", rng=0, params=AutoParams(head_start=0.0), stop=Stop(time_limit=SAFETY))
     assert result.extra["ran"] == ["construct", "exact", "lns"]
     assert "beside" in result.message
-    assert result.status == "optimal" and result.turns == 13  # by CP-SAT, or by LNS meeting its bound
-    assert result.lower_bound == 13 and result.runtime < 20
+    assert result.status == "optimal" and result.turns == optimum  # by CP-SAT, or by LNS meeting its bound
+    assert result.runtime < SAFETY / 2  # the proof ends the run, not the time limit
 
 
 def test_a_reproducible_run_keeps_cp_sat_alone(load):
-    problem = load("star-30-s11").problem(CostModel(objective="turns"))
-    result = solve(problem, "auto", rng=0, params=AutoParams(head_start=0.0),
-                   stop=Stop(time_limit=20, max_iterations=5))
+    inst = load("star-30-s11")
+    problem = inst.problem(CostModel(objective="turns"))
+    # CP-SAT alone gets min(exact_share x time limit, exact_time): a safety net here
+    result = solve(problem, "auto", rng=0, params=AutoParams(head_start=0.0, exact_time=SAFETY),
+                   stop=Stop(time_limit=2 * SAFETY, max_iterations=5))
     assert "beside" not in result.message
+    assert result.extra["ran"] == ["construct", "exact"]
+    assert result.status == "optimal" and result.turns == inst.reference["turns"]
 
 
 def test_the_lower_bound_is_cp_sats_where_it_is_higher(load):
     from aerocover.bounds import turn_lower_bound
 
-    problem = load("L-48").problem(CostModel(objective="turns"))
-    result = solve(problem, "exact", rng=0, stop=Stop(time_limit=30))
-    assert result.status == "optimal" and result.turns == 15
-    assert result.lower_bound == 15 > turn_lower_bound(problem.grid, ends=(problem.start, problem.end))
+    inst = load("L-48")
+    optimum = inst.reference["turns"]
+    problem = inst.problem(CostModel(objective="turns"))
+    result = solve(problem, "exact", rng=0, stop=Stop(time_limit=SAFETY))
+    assert result.status == "optimal" and result.turns == optimum
+    assert result.lower_bound == optimum > turn_lower_bound(problem.grid, ends=(problem.start, problem.end))

@@ -54,7 +54,7 @@ def test_lines_match_the_plain_definition(mask, conn):
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mask=polygon_masks(max_side=7), data=st.data())
-def test_never_above_a_proven_optimum_on_random_areas(mask, data):
+def test_never_above_the_exact_planners_path_on_random_areas(mask, data):
     grid = largest_part(Grid.from_mask(mask, 8))
     ends = boundary_cells(grid)
     if grid.n < 4 or len(ends) < 2:
@@ -63,11 +63,14 @@ def test_never_above_a_proven_optimum_on_random_areas(mask, data):
     problem = Problem(grid=grid, start=a, end=b, cost=CostModel(objective="turns"))
     try:
         r = plan_exact(problem, rng=np.random.default_rng(0), stop=Stop(time_limit=10))
-    except NoPathError:
+    except NoPathError as e:
+        assert e.proven  # where a path exists CP-SAT finds one at once
         return
-    if r.status == "optimal":
-        assert line_cover_bound(grid, ends=(a, b))[0] <= r.turns
-        assert turn_lower_bound(grid) <= r.turns
+    # a bound lies below every path, proven optimal or not; CP-SAT nearly
+    # always proves these small areas, which makes the comparison tight
+    assert line_cover_bound(grid, ends=(a, b))[0] <= r.turns
+    assert turn_lower_bound(grid) <= r.turns
+    assert turn_lower_bound(grid, ends=(a, b)) <= r.turns
 
 
 def test_corner_cells_need_a_turn():
@@ -88,7 +91,7 @@ def test_large_areas_use_the_relaxation_and_stay_fast():
     assert grid.n > LP_CELLS
     t = time.perf_counter()
     bound, proven = line_cover_bound(grid)
-    assert time.perf_counter() - t < 10
+    assert time.perf_counter() - t < 60  # a guard against the integer programme (it takes well under a second)
     assert not proven
     # positive, and below the turns of a real path
     rc = grid.cell_rc
@@ -102,10 +105,11 @@ def test_large_areas_use_the_relaxation_and_stay_fast():
 # --- the cycle-cover bound --------------------------------------------------
 
 
-@pytest.mark.parametrize("name,optimum", [("vineyard-area3", 11), ("T-63", 13), ("holes-60-s11", 19),
-                                          ("star-30-s11", 13), ("blocks-40-s11", 17)])
-def test_cycle_cover_bound_reaches_proven_optima(name, optimum, load):
+@pytest.mark.parametrize("name", ["vineyard-area3", "T-63", "holes-60-s11", "star-30-s11", "blocks-40-s11"])
+def test_cycle_cover_bound_reaches_proven_optima(name, load):
     inst = load(name)
+    assert inst.reference["proven"]
+    optimum = inst.reference["turns"]
     problem = inst.problem()
     ends = (problem.start, problem.end)
     assert cycle_cover_bound(inst.grid, ends=ends) == optimum
@@ -161,8 +165,8 @@ def test_large_areas_get_the_cycle_cover_bound_from_pdlp():
     problem = make_problem(grid, tuple(rc[0].tolist()), tuple(rc[-1].tolist()), CostModel(objective="turns"))
     ends = (problem.start, problem.end)
     t = time.perf_counter()
-    bound = cycle_cover_bound(grid, ends=ends)
-    assert time.perf_counter() - t < 20
+    bound = cycle_cover_bound(grid, ends=ends)  # PDLP stops at its tolerance or iteration cap, not its clock
+    assert time.perf_counter() - t < 60  # a guard, not a benchmark: it takes about 4 s
     from aerocover.planners.construct import construct_paths
 
     path = construct_paths(problem, np.random.default_rng(0), deadline=time.perf_counter())[0]

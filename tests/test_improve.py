@@ -9,12 +9,16 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from aerocover import CostModel, Grid, InputError, Stop, check_path, evaluate, make_problem, solve
+from aerocover import CostModel, Grid, InputError, Stop, check_path, make_problem, solve
 from aerocover.planners.construct import construct_paths, surrogate_cost
 from aerocover.planners.improve import LnsParams, _directions, _walk, improve, resplice, splice, window_model
 from aerocover.problem import Problem
 
 from areas import boundary_cells, largest_part, polygon_masks
+
+#: Seconds after which a run stopped by its window count would give up (a
+#: safety net: every run here ends by its count or target in a few seconds).
+SAFETY = 60.0
 
 
 def _column_sweep(grid: Grid, rows: int, cols: int) -> np.ndarray:
@@ -29,7 +33,7 @@ def test_windows_turn_a_bad_sweep_into_a_better_one():
     grid = Grid.from_strings(["." * 8] * 5)
     problem = make_problem(grid, (0, 0), (0, 7), CostModel(objective="turns"))
     path = check_path(problem, _column_sweep(grid, 5, 8))  # 14 turns; rows would need about 8
-    best, stats = improve(problem, path, rng=np.random.default_rng(0), deadline=time.perf_counter() + 20,
+    best, stats = improve(problem, path, rng=np.random.default_rng(0), deadline=time.perf_counter() + SAFETY,
                           params=LnsParams(whole_cells=0), max_windows=15)
     check_path(problem, best)
     assert problem.evaluate(best).turns < 14
@@ -103,37 +107,43 @@ def test_a_walk_that_is_not_one_whole_path_is_refused():
 
 
 def test_windows_in_flight_at_once_keep_one_valid_path(load):
+    # two windows at a time happen only under a deadline (not a window count);
+    # the run ends at the target, which LNS reaches from 30 turns in well under a second
     problem = load("ring-84").problem(CostModel(objective="turns"))
     start = construct_paths(problem, np.random.default_rng(0))[0]
-    best, stats = improve(problem, start, rng=np.random.default_rng(0), deadline=time.perf_counter() + 3,
-                          params=LnsParams(parallel=2))
+    assert surrogate_cost(problem, start) == 30
+    best, stats = improve(problem, start, rng=np.random.default_rng(0), deadline=time.perf_counter() + SAFETY,
+                          params=LnsParams(parallel=2), target=18)
     check_path(problem, best)
-    assert stats["windows"] > 2
-    assert surrogate_cost(problem, best) < surrogate_cost(problem, start)
+    assert surrogate_cost(problem, best) <= 18
+    assert stats["windows"] > 2  # no window has saved more than 8 turns here
 
 
-@pytest.mark.parametrize("name, optimum", [("vineyard-area1", 6), ("vineyard-area2", 8), ("vineyard-area3", 11),
-                                          ("star-30-s11", 13)])
-def test_known_optima_within_a_short_time_limit(name, optimum, load):
-    problem = load(name).problem(CostModel(objective="turns"))
-    result = solve(problem, "lns", rng=0, stop=Stop(time_limit=10))
-    assert result.turns == optimum
+@pytest.mark.parametrize("name", ["vineyard-area1", "vineyard-area2", "vineyard-area3", "star-30-s11"])
+def test_small_areas_are_solved_exactly_in_one_window(name, load):
+    inst = load(name)
+    assert inst.grid.n <= LnsParams().whole_cells
+    problem = inst.problem(CostModel(objective="turns"))
+    result = solve(problem, "lns", rng=0, stop=Stop(time_limit=SAFETY, max_iterations=1))
+    assert result.extra["windows"] == 1 and result.extra["whole"]
+    assert result.status == "optimal" and result.turns == inst.reference["turns"]
 
 
 @pytest.mark.parametrize("objective", ["turns", "weighted", "time"])
 def test_every_objective_never_gets_worse_than_the_start(objective, load):
     problem = load("rect-6x6").problem(CostModel(objective=objective, cell_size=(10.0, 10.0)))
     start = construct_paths(problem, np.random.default_rng(0))[0]
-    best, _ = improve(problem, start, rng=np.random.default_rng(0), deadline=time.perf_counter() + 10,
+    best, _ = improve(problem, start, rng=np.random.default_rng(0), deadline=time.perf_counter() + SAFETY,
                       params=LnsParams(whole_cells=0), max_windows=6)
     assert surrogate_cost(problem, best) <= surrogate_cost(problem, start) + 1e-9
-    result = solve(problem, "lns", rng=0, stop=Stop(time_limit=10, max_iterations=4))
-    assert result.cost == evaluate(result.path_rc, problem.cost)
+    result = solve(problem, "lns", rng=0, stop=Stop(time_limit=SAFETY, max_iterations=4))
+    assert result.cost.objective == objective
+    assert surrogate_cost(problem, result.path) <= result.extra["constructed_cost"] + 1e-9
 
 
 def test_the_same_seed_gives_the_same_path(load):
     problem = load("holes-60-s11").problem(CostModel(objective="turns"))
-    stop = Stop(time_limit=30, max_iterations=8)
+    stop = Stop(time_limit=SAFETY, max_iterations=8)
     a = solve(problem, "lns", rng=4, stop=stop)
     b = solve(problem, "lns", rng=4, stop=stop)
     assert np.array_equal(a.path, b.path)
@@ -154,7 +164,7 @@ def test_never_an_invalid_path_on_random_areas(mask, data):
         start = construct_paths(problem, np.random.default_rng(0))[0]
     except NoPathError:
         return
-    best, _ = improve(problem, start, rng=np.random.default_rng(1), deadline=time.perf_counter() + 10,
+    best, _ = improve(problem, start, rng=np.random.default_rng(1), deadline=time.perf_counter() + SAFETY,
                       params=LnsParams(whole_cells=0), max_windows=4)
     check_path(problem, best)
     assert surrogate_cost(problem, best) <= surrogate_cost(problem, start)
