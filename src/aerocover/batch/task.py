@@ -98,7 +98,7 @@ def _context():
     with _LOCK:
         if _CONTEXT is None:
             ctx = multiprocessing.get_context("forkserver")
-            ctx.set_forkserver_preload(["aerocover.batch.task", "aerocover.mission.pipeline"])
+            ctx.set_forkserver_preload(["__main__", "aerocover.batch.task", "aerocover.mission.pipeline"])
             _CONTEXT = ctx
     return _CONTEXT
 
