@@ -41,6 +41,10 @@ STYLES = ("compact", "per-cell")
 #: whose first photo an earlier sortie took).
 NONE, SHOT, RUN_START, RUN_END, RUN_RESUME = 0, 1, 2, 3, 4
 
+#: The cell of a waypoint that is no cell's visit: a detour point around a no-fly hole, or a point added
+#: where the ground under a leg departs from it (:mod:`aerocover.terrain`).
+DETOUR, TERRAIN = -1, -2
+
 # relative tolerance of "the same heading": grid moves are exact up to rounding of the projection
 _COLLINEAR = 1e-6
 
@@ -54,7 +58,8 @@ class Waypoints:
     xy : (k, 2) float array
         Metres in the field's UTM zone.
     cells : (k,) int array
-        The cell at each waypoint, -1 for a detour point around a no-fly hole.
+        The cell at each waypoint, :data:`DETOUR` (-1) for a detour point around a no-fly hole,
+        :data:`TERRAIN` (-2) for one added to follow the ground.
     action : (k,) int array
         :data:`NONE`, :data:`SHOT`, :data:`RUN_START`, :data:`RUN_END` or :data:`RUN_RESUME`.
     step_m : (k,) float array
@@ -92,7 +97,12 @@ class Waypoints:
 
     @property
     def detours(self) -> int:
-        return int((self.cells < 0).sum())
+        return int((self.cells == DETOUR).sum())
+
+    @property
+    def terrain(self) -> int:
+        """Waypoints added to follow the ground."""
+        return int((self.cells == TERRAIN).sum())
 
 
 #: Mission items besides the waypoints': home, take-off, speed, the approach above the landing point, land.
