@@ -21,7 +21,12 @@ The items, in order (MAVLink common message set, ``MAV_CMD``):
 
 Positions are in ``MAV_FRAME_GLOBAL_RELATIVE_ALT`` (3), altitudes above
 the take-off point; ``DO_`` and ``IMAGE_`` commands in ``MAV_FRAME_MISSION``
-(2), as QGroundControl writes them.
+(2), as QGroundControl writes them. A mission that follows the terrain
+(:mod:`aerocover.terrain`) gives every waypoint its own altitude, still
+relative to the take-off point's ground or, with ``frame`` 0
+(``MAV_FRAME_GLOBAL``), above mean sea level; its added waypoints
+(cell :data:`~.waypoints.TERRAIN`) take no camera action, and a run of
+photos by distance goes on across them.
 """
 
 from __future__ import annotations
@@ -31,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .waypoints import NONE, RUN_RESUME, RUN_START, STYLES, item_count, shoots
+from .waypoints import NONE, RUN_RESUME, RUN_START, STYLES, TERRAIN, item_count, shoots
 
 NAV_WAYPOINT = 16
 NAV_LAND = 21
@@ -41,8 +46,12 @@ DO_DIGICAM_CONTROL = 203
 DO_SET_CAM_TRIGG_DIST = 206
 IMAGE_START_CAPTURE = 2000
 
+FRAME_GLOBAL = 0
 FRAME_MISSION = 2
 FRAME_GLOBAL_RELATIVE_ALT = 3
+
+#: The frames of positions: above mean sea level, or relative to the take-off point.
+POSITION_FRAMES = (FRAME_GLOBAL, FRAME_GLOBAL_RELATIVE_ALT)
 
 TRIGGERS = ("image", "digicam")
 
@@ -66,7 +75,7 @@ class Item:
 
     @property
     def is_position(self) -> bool:
-        return self.frame == FRAME_GLOBAL_RELATIVE_ALT
+        return self.frame in POSITION_FRAMES
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,12 +86,13 @@ class Mission:
     ----------
     takeoff, landing : (lon, lat)
     altitude_m : float
-        Survey altitude above the take-off point.
+        Survey altitude above the take-off point (with a DEM: above the ground).
     speed_m_s : float
     lonlat : (k, 2) array
         Lon/lat of each waypoint in flight order.
     cells : (k,) int array
-        Cell at each waypoint; -1 for a detour point around a no-fly hole.
+        Cell at each waypoint; -1 (:data:`~.waypoints.DETOUR`) for a detour point around a no-fly hole,
+        -2 (:data:`~.waypoints.TERRAIN`) for one added to follow the ground.
     action : (k,) int array
         The camera's action at each waypoint (:mod:`.waypoints`).
     step_m : (k,) float array
@@ -92,6 +102,15 @@ class Mission:
     trigger : {"image", "digicam"}
         The camera command of ``per-cell`` missions.
     style : {"compact", "per-cell"}
+    altitudes_m : (k,) array, optional
+        Each waypoint's altitude in ``frame``; ``None``: ``altitude_m`` everywhere.
+    takeoff_alt_m, approach_alt_m, land_alt_m : float, optional
+        Altitudes in ``frame`` of ``NAV_TAKEOFF``, of the waypoint above the landing
+        point and of ``NAV_LAND``; ``None``: ``altitude_m``, ``altitude_m`` and 0.
+    frame : int
+        :data:`FRAME_GLOBAL_RELATIVE_ALT` (3) or :data:`FRAME_GLOBAL` (0, above mean sea level).
+    home_alt_m : float
+        Elevation of the take-off point above mean sea level (the home position), 0 when unknown.
     """
 
     name: str
@@ -106,9 +125,18 @@ class Mission:
     shots_lonlat: np.ndarray
     trigger: str = "image"
     style: str = "compact"
+    altitudes_m: np.ndarray | None = None
+    takeoff_alt_m: float | None = None
+    approach_alt_m: float | None = None
+    land_alt_m: float | None = None
+    frame: int = FRAME_GLOBAL_RELATIVE_ALT
+    home_alt_m: float = 0.0
 
     def __post_init__(self) -> None:
         from ..errors import InputError
+
+        if self.frame not in POSITION_FRAMES:
+            raise InputError(f"position frame must be one of {POSITION_FRAMES}, not {self.frame!r}")
 
         if self.trigger not in TRIGGERS:
             raise InputError(f"camera trigger must be one of {', '.join(TRIGGERS)}, not {self.trigger!r}")
@@ -140,23 +168,44 @@ class Mission:
             return Item(IMAGE_START_CAPTURE, FRAME_MISSION, (0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0), "trigger", cell, k)
         return Item(DO_DIGICAM_CONTROL, FRAME_MISSION, (0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0), "trigger", cell, k)
 
+    @property
+    def follows_terrain(self) -> bool:
+        """Whether each waypoint has its own altitude, from a DEM."""
+        return self.altitudes_m is not None
+
+    def amsl(self, altitude) -> np.ndarray:
+        """Altitudes in :attr:`frame` above mean sea level (from the take-off point's elevation in the relative frame)."""
+        shift = float(self.home_alt_m) if self.frame == FRAME_GLOBAL_RELATIVE_ALT else 0.0
+        return np.asarray(altitude, dtype=float) + shift
+
+    def waypoint_altitudes(self) -> np.ndarray:
+        """Each waypoint's altitude in :attr:`frame`."""
+        if self.altitudes_m is None:
+            return np.full(len(self.lonlat), float(self.altitude_m))
+        return np.asarray(self.altitudes_m, dtype=float)
+
     def items(self) -> list[Item]:
         """The mission items in flight order."""
         alt = float(self.altitude_m)
+        f = self.frame
+        up = alt if self.takeoff_alt_m is None else float(self.takeoff_alt_m)
         out = [
-            Item(NAV_TAKEOFF, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, NAN, self.takeoff[1], self.takeoff[0], alt), "takeoff"),
+            Item(NAV_TAKEOFF, f, (0.0, 0.0, 0.0, NAN, self.takeoff[1], self.takeoff[0], up), "takeoff"),
             Item(DO_CHANGE_SPEED, FRAME_MISSION, (1.0, float(self.speed_m_s), -1.0, 0.0, 0.0, 0.0, 0.0), "speed"),
         ]
-        rows = zip(self.lonlat.tolist(), self.cells.tolist(), self.action.tolist(), self.step_m.tolist())
-        for k, ((lon, lat), cell, action, step) in enumerate(rows):
-            kind = "photo" if shoots(action) else ("transit" if cell >= 0 else "detour")
-            out.append(Item(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, NAN, lat, lon, alt), kind, cell, k))
+        rows = zip(self.lonlat.tolist(), self.cells.tolist(), self.action.tolist(), self.step_m.tolist(),
+                   self.waypoint_altitudes().tolist())
+        for k, ((lon, lat), cell, action, step, z) in enumerate(rows):
+            kind = "photo" if shoots(action) else ("transit" if cell >= 0 else ("terrain" if cell == TERRAIN else "detour"))
+            out.append(Item(NAV_WAYPOINT, f, (0.0, 0.0, 0.0, NAN, lat, lon, z), kind, cell, k))
             camera = self._camera(action, step, cell, k)
             if camera is not None:
                 out.append(camera)
         lon, lat = self.landing
-        out.append(Item(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, NAN, lat, lon, alt), "approach"))
-        out.append(Item(NAV_LAND, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, NAN, lat, lon, 0.0), "land"))
+        above = alt if self.approach_alt_m is None else float(self.approach_alt_m)
+        down = 0.0 if self.land_alt_m is None else float(self.land_alt_m)
+        out.append(Item(NAV_WAYPOINT, f, (0.0, 0.0, 0.0, NAN, lat, lon, above), "approach"))
+        out.append(Item(NAV_LAND, f, (0.0, 0.0, 0.0, NAN, lat, lon, down), "land"))
         return out
 
 

@@ -7,6 +7,10 @@ The layout follows QGroundControl's ``PlanMasterController`` and
 ``MissionRaw.import_qgroundcontrol_mission`` rejects a plan without them,
 although QGroundControl treats them as optional. Parameters that are "not
 set" (NaN, a waypoint's yaw) are written as ``null``, as QGroundControl does.
+Positions relative to the take-off point have ``AltitudeMode`` 1, those
+above mean sea level (a mission that follows a DEM, ``--altitude-frame
+amsl``) 2, QGroundControl's "absolute"; ``plannedHomePosition`` carries the
+take-off point's elevation when a DEM gives it.
 """
 
 from __future__ import annotations
@@ -15,6 +19,11 @@ import json
 import math
 
 from .model import FRAME_GLOBAL_RELATIVE_ALT, Mission
+
+#: QGroundControl's altitude modes (``QGroundControlQmlGlobal::AltMode``): relative to the take-off point,
+#: and absolute (above mean sea level).
+ALT_MODE_RELATIVE = 1
+ALT_MODE_ABSOLUTE = 2
 
 #: ``MAV_AUTOPILOT_PX4`` and ``MAV_TYPE_QUADROTOR``: what QGroundControl writes for a PX4 multirotor.
 FIRMWARE_PX4 = 12
@@ -40,9 +49,9 @@ def plan_dict(mission: Mission, *, fence: list[list[tuple[float, float]]] | None
             "frame": it.frame,
             "params": [_num(p) for p in it.params],
         }
-        if it.frame == FRAME_GLOBAL_RELATIVE_ALT:
+        if it.is_position:
             d["Altitude"] = float(it.params[6])
-            d["AltitudeMode"] = 1  # relative to the take-off point
+            d["AltitudeMode"] = ALT_MODE_RELATIVE if it.frame == FRAME_GLOBAL_RELATIVE_ALT else ALT_MODE_ABSOLUTE
             d["AMSLAltAboveTerrain"] = None
         items.append(d)
     polygons = []
@@ -62,8 +71,8 @@ def plan_dict(mission: Mission, *, fence: list[list[tuple[float, float]]] | None
             "vehicleType": VEHICLE_QUADROTOR,
             "cruiseSpeed": float(mission.speed_m_s),
             "hoverSpeed": float(mission.speed_m_s),
-            "globalPlanAltitudeMode": 1,
-            "plannedHomePosition": [lat0, lon0, 0.0],
+            "globalPlanAltitudeMode": ALT_MODE_RELATIVE if mission.frame == FRAME_GLOBAL_RELATIVE_ALT else ALT_MODE_ABSOLUTE,
+            "plannedHomePosition": [lat0, lon0, float(mission.home_alt_m)],
             "items": items,
         },
         "geoFence": {"version": 2, "circles": [], "polygons": polygons},

@@ -2,7 +2,8 @@
 
 One header line ``QGC WPL 110``, then one line per item with TAB-separated
 fields: index, current, frame, command, param1-4, latitude, longitude,
-altitude, autocontinue. Row 0 is the home position (the take-off point).
+altitude, autocontinue. Row 0 is the home position (the take-off point,
+frame 0: its elevation above sea level where a DEM gives it, else 0).
 Written by hand with 8 decimals for coordinates (about 1 mm): pymavlink's
 own ``MAVWPLoader.save`` writes 6 (about 0.1 m), and QGroundControl splits
 lines on tabs only.
@@ -20,7 +21,7 @@ def wpl_text(mission: Mission, decimals: int = 8) -> str:
     if decimals < 8:
         raise ValueError("write at least 8 decimals: 6 lose about 0.1 m")
     lon0, lat0 = mission.takeoff
-    rows = [[0, 1, 0, NAV_WAYPOINT, 0.0, 0.0, 0.0, 0.0, lat0, lon0, 0.0, 1]]
+    rows = [[0, 1, 0, NAV_WAYPOINT, 0.0, 0.0, 0.0, 0.0, lat0, lon0, float(mission.home_alt_m), 1]]
     for k, it in enumerate(mission.items(), start=1):
         p = it.params
         rows.append([k, 0, it.frame, it.command, p[0], p[1], p[2], p[3], p[4], p[5], p[6], 1])
