@@ -23,6 +23,7 @@ from ..mission import OUTPUTS, parse_formats, plan_field, summary_text, write_ou
 from ..mission.model import TRIGGERS
 from ..mission.pipeline import CELL_RULES, ENDURANCE_MIN, HOLES, MAX_CELLS, MAX_ITEMS, PATTERNS, field_identity
 from ..mission.waypoints import STYLES
+from ..terrain import FRAMES, TOLERANCE_M
 from . import add_verbosity
 from .plan_fleet import add_fleet_arguments, run_fleet_plan, wants_fleet
 
@@ -45,7 +46,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     g = p.add_argument_group("camera and survey")
     g.add_argument("--camera", default="phantom4rtk", help="preset name (see 'aerocover cameras') or W,H,PXW,PXH,F (default phantom4rtk)")
     alt = g.add_mutually_exclusive_group()
-    alt.add_argument("--altitude", type=float, metavar="M", help="survey altitude above take-off (default 60)")
+    alt.add_argument("--altitude", type=float, metavar="M",
+                     help="survey altitude above take-off (default 60); with --dem, the height above the ground")
     alt.add_argument("--gsd", type=float, metavar="CM", help="ground sample distance in cm/px; the altitude follows")
     g.add_argument("--front-overlap", type=float, default=75.0, metavar="PCT", help="front overlap, percent (default 75)")
     g.add_argument("--side-overlap", type=float, default=70.0, metavar="PCT", help="side overlap, percent (default 70)")
@@ -56,6 +58,18 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="photos: cells whose centres lie in the field, and more where their photos leave part unseen (default);"
                         " overlap: every cell that overlaps the field")
     g.add_argument("--max-cells", type=int, default=MAX_CELLS, metavar="N", help=f"refuse grids with more cells (default {MAX_CELLS})")
+    t = p.add_argument_group("terrain (fly at a constant height above the ground)")
+    t.add_argument("--dem", metavar="FILE",
+                   help="elevation model (GeoTIFF or any raster GDAL reads, any CRS) covering the field and the take-off"
+                        " and landing points: --altitude becomes the height above the ground, kept at every waypoint")
+    t.add_argument("--terrain-tolerance", type=float, metavar="M",
+                   help=f"with --dem: how far the flight may depart from that height along a leg before a waypoint is"
+                        f" added (default {TOLERANCE_M:g})")
+    t.add_argument("--min-clearance", type=float, metavar="M",
+                   help="with --dem: the flight never comes nearer the ground (default: the altitude less the tolerance)")
+    t.add_argument("--altitude-frame", choices=FRAMES,
+                   help="with --dem: mission altitudes relative to the take-off point's ground (relative, default) or"
+                        " above mean sea level (amsl)")
     f = p.add_argument_group("field")
     f.add_argument("--exclude", action="append", default=[], metavar="FILE", help="more no-fly zones (repeatable), never flown over")
     f.add_argument("--holes", choices=HOLES, default="avoid",
@@ -187,6 +201,20 @@ def survey_options(args: argparse.Namespace, progress: "Progress | None") -> dic
     )
 
 
+def terrain_options(args: argparse.Namespace) -> dict:
+    """The keyword arguments of terrain following, from ``--dem`` and the options that need it."""
+    given = [name for name, value in (("--terrain-tolerance", args.terrain_tolerance), ("--min-clearance", args.min_clearance),
+                                      ("--altitude-frame", args.altitude_frame)) if value is not None]
+    if args.dem is None:
+        if given:
+            raise InputError(f"{given[0]} needs --dem, an elevation model to follow")
+        return {}
+    if wants_fleet(args):
+        raise InputError("--dem is not supported with --uav or --fleet yet: plan each vehicle's part on its own")
+    return dict(dem=args.dem, terrain_tolerance_m=TOLERANCE_M if args.terrain_tolerance is None else args.terrain_tolerance,
+                min_clearance_m=args.min_clearance, altitude_frame=args.altitude_frame or "relative")
+
+
 def with_progress(progress: "Progress | None", func, *args, **kwargs):
     """``func(*args, **kwargs)``, with the progress bar shown while it runs."""
     if progress is None:
@@ -201,13 +229,14 @@ def run(args: argparse.Namespace) -> int:
     if args.time_limit is not None and not args.time_limit > 0:
         raise InputError("--time-limit must be positive seconds")
     progress = Progress(args.time_limit) if show else None
+    terrain = terrain_options(args)
     # the field read, and the output folder checked, before any planning
     args.field = read_field(args.field, exclude=args.exclude, repair=args.repair)
     OutputFolder(args.out, field_identity(args.field), overwrite=args.overwrite).check()
     if wants_fleet(args):
         return run_fleet_plan(args, formats, progress)
     kwargs = survey_options(args, progress)
-    plan = with_progress(progress, plan_field, args.field, takeoff=args.takeoff, landing=args.landing, **kwargs)
+    plan = with_progress(progress, plan_field, args.field, takeoff=args.takeoff, landing=args.landing, **kwargs, **terrain)
     write_outputs(plan, args.out, formats, geofence=args.geofence, overwrite=args.overwrite)
     if args.json:
         json.dump(plan.summary(), sys.stdout, indent=1)

@@ -4,7 +4,9 @@ Every feature has a ``role`` property (``field``, ``cell``, ``path``,
 ``waypoint``, ``photo``, ``takeoff``, ``landing``); waypoints carry their
 flight-order ``index``, ``cell``, ``row``, ``col`` (``null`` for a detour
 point around a no-fly hole), ``photo`` (the camera acts there),
-``trigger_step_m``, ``detour`` and ``altitude_m``; photos (one per
+``trigger_step_m``, ``detour`` and ``altitude_m`` (in the mission's
+frame), and where the mission follows a DEM also ``terrain`` (added for
+the ground), ``altitude_frame``, ``ground_m`` and ``height_above_ground_m``; photos (one per
 photographed cell, where it is taken) their ``order`` and ``cell``; cells
 their ``cell``, ``row``, ``col`` and the ``order`` in which they are
 photographed. Coordinates are lon/lat with 8 decimals.
@@ -18,6 +20,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import shapely
 from shapely.geometry import mapping
+
+from .waypoints import DETOUR, TERRAIN
 
 if TYPE_CHECKING:
     from .pipeline import FieldPlan
@@ -60,18 +64,23 @@ def geojson_dict(plan: "FieldPlan") -> dict:
     path = [list(mission.takeoff)] + mission.lonlat.tolist() + [list(mission.landing)]
     feats.append({"type": "Feature", "properties": {"role": "path", "waypoints": len(mission.cells), "photos": mission.photos},
                   "geometry": {"type": "LineString", "coordinates": _round(path)}})
-    rows = zip(mission.lonlat.tolist(), mission.cells.tolist(), mission.photo.tolist(), mission.step_m.tolist())
-    for k, ((lon, lat), cell, shot, step) in enumerate(rows):
-        feats.append(
-            {
-                "type": "Feature",
-                "properties": {"role": "waypoint", "index": k + 1, "cell": cell if cell >= 0 else None,
-                               "row": int(rc[cell, 0]) if cell >= 0 else None, "col": int(rc[cell, 1]) if cell >= 0 else None,
-                               "photo": bool(shot), "trigger_step_m": step or None, "detour": cell < 0,
-                               "altitude_m": mission.altitude_m},
-                "geometry": {"type": "Point", "coordinates": _round([lon, lat])},
-            }
-        )
+    alts = mission.waypoint_altitudes().tolist()
+    follow = plan.terrain
+    if follow is not None:
+        ground = follow.ground(plan.waypoints.xy, "a waypoint").tolist() if len(mission.cells) == len(plan.waypoints) else None
+    rows = zip(mission.lonlat.tolist(), mission.cells.tolist(), mission.photo.tolist(), mission.step_m.tolist(), alts)
+    for k, ((lon, lat), cell, shot, step, z) in enumerate(rows):
+        props = {"role": "waypoint", "index": k + 1, "cell": cell if cell >= 0 else None,
+                 "row": int(rc[cell, 0]) if cell >= 0 else None, "col": int(rc[cell, 1]) if cell >= 0 else None,
+                 "photo": bool(shot), "trigger_step_m": step or None, "detour": cell == DETOUR,
+                 "altitude_m": z if follow is not None else mission.altitude_m}
+        if follow is not None:
+            props["terrain"] = cell == TERRAIN
+            props["altitude_frame"] = follow.frame
+            if ground is not None:
+                props["ground_m"] = round(ground[k], 2)
+                props["height_above_ground_m"] = round(float(mission.amsl(z)) - ground[k], 2)
+        feats.append({"type": "Feature", "properties": props, "geometry": {"type": "Point", "coordinates": _round([lon, lat])}})
     for k, (cell, (lon, lat)) in enumerate(zip(shots.tolist(), mission.shots_lonlat.tolist())):
         feats.append({"type": "Feature", "properties": {"role": "photo", "order": k, "cell": cell},
                       "geometry": {"type": "Point", "coordinates": _round([lon, lat])}})

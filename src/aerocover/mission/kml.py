@@ -4,7 +4,9 @@ Written by hand with the standard library: each hole gets its own
 ``innerBoundaryIs`` as the KML 2.2 schema requires (simplekml puts every
 hole in one ``innerBoundaryIs``, and readers then see a single hole).
 Coordinates are ``lon,lat,alt`` with 8 decimals; altitudes are relative to
-the ground.
+the ground, or, for a mission that follows a DEM, above mean sea level
+(``absolute``, the DEM's elevations plus the height), so that a viewer
+draws the flight as it climbs and descends.
 """
 
 from __future__ import annotations
@@ -12,16 +14,20 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 from xml.sax.saxutils import escape
 
+import numpy as np
 from shapely.geometry import MultiPolygon
+
+from .waypoints import TERRAIN
 
 if TYPE_CHECKING:
     from .pipeline import FieldPlan
 
 
-def _coords(points, alt: float | None = None) -> str:
+def _coords(points, alt=None) -> str:
     if alt is None:
         return " ".join(f"{lon:.8f},{lat:.8f}" for lon, lat in points)
-    return " ".join(f"{lon:.8f},{lat:.8f},{alt:.2f}" for lon, lat in points)
+    alts = np.broadcast_to(np.asarray(alt, dtype=float), (len(points),)).tolist()
+    return " ".join(f"{lon:.8f},{lat:.8f},{a:.2f}" for (lon, lat), a in zip(points, alts))
 
 
 def _polygon(poly) -> str:
@@ -51,23 +57,36 @@ def kml_text(plan: "FieldPlan") -> str:
         geom = "<MultiGeometry>" + "".join(_polygon(p) for p in parts) + "</MultiGeometry>"
     alt = mission.altitude_m
     path = [mission.takeoff] + [tuple(p) for p in mission.lonlat.tolist()] + [mission.landing]
+    if mission.follows_terrain:
+        mode = "absolute"
+        items = mission.items()
+        ground = (float(mission.home_alt_m), float(mission.amsl(items[-1].params[6])))  # take-off, landing
+        heights = mission.amsl(mission.waypoint_altitudes())
+    else:
+        mode, ground, heights = "relativeToGround", (0.0, 0.0), np.full(len(mission.lonlat), float(alt))
     line = (
-        "<LineString><tessellate>1</tessellate><altitudeMode>relativeToGround</altitudeMode><coordinates>"
-        + _coords(path[:1], 0.0) + " " + _coords(path[1:-1], alt) + " " + _coords(path[-1:], 0.0)
+        f"<LineString><tessellate>1</tessellate><altitudeMode>{mode}</altitudeMode><coordinates>"
+        + _coords(path[:1], ground[0]) + " " + _coords(path[1:-1], heights) + " " + _coords(path[-1:], ground[1])
         + "</coordinates></LineString>"
     )
     rc = fg.grid.cell_rc
     wps = []
-    for k, ((lon, lat), cell, shot) in enumerate(zip(mission.lonlat.tolist(), mission.cells.tolist(), mission.photo.tolist())):
-        point = f"<Point><altitudeMode>relativeToGround</altitudeMode><coordinates>{lon:.8f},{lat:.8f},{alt:.2f}</coordinates></Point>"
-        if cell < 0:
+    rows = zip(mission.lonlat.tolist(), mission.cells.tolist(), mission.photo.tolist(), heights.tolist())
+    for k, ((lon, lat), cell, shot, z) in enumerate(rows):
+        point = f"<Point><altitudeMode>{mode}</altitudeMode><coordinates>{lon:.8f},{lat:.8f},{z:.2f}</coordinates></Point>"
+        if cell == TERRAIN:
+            wps.append(_placemark(str(k + 1), point, "transit", "added to follow the terrain, no photo"))
+        elif cell < 0:
             wps.append(_placemark(str(k + 1), point, "transit", "detour around a no-fly hole, no photo"))
         else:
             what = "photo" if shot else "transit, no photo"
             wps.append(_placemark(str(k + 1), point, "photo" if shot else "transit", f"cell {rc[cell].tolist()}, {what}"))
     ends = []
-    for name, (lon, lat) in (("take-off", mission.takeoff), ("landing", mission.landing)):
-        ends.append(_placemark(name, f"<Point><coordinates>{lon:.8f},{lat:.8f},0</coordinates></Point>", "end"))
+    for name, (lon, lat), z in (("take-off", mission.takeoff, ground[0]), ("landing", mission.landing, ground[1])):
+        where = f"{lon:.8f},{lat:.8f},0" if mode != "absolute" else f"{lon:.8f},{lat:.8f},{z:.2f}"
+        body = f"<Point><coordinates>{where}</coordinates></Point>" if mode != "absolute" else \
+            f"<Point><altitudeMode>absolute</altitudeMode><coordinates>{where}</coordinates></Point>"
+        ends.append(_placemark(name, body, "end"))
     styles = (
         '<Style id="field"><LineStyle><color>ff1e8c1e</color><width>2</width></LineStyle><PolyStyle><color>401e8c1e</color></PolyStyle></Style>'
         '<Style id="path"><LineStyle><color>ff0000d0</color><width>2</width></LineStyle></Style>'
@@ -81,7 +100,8 @@ def kml_text(plan: "FieldPlan") -> str:
         f"<name>{escape(field.name)}</name>",
         styles,
         _placemark("field", geom, "field", f"{field.area_ha:.3f} ha, {len(field.holes)} no-fly hole(s)"),
-        _placemark("flight path", line, "path", f"{len(mission.cells)} waypoints, {mission.photos} photos at {alt:.1f} m"),
+        _placemark("flight path", line, "path", f"{len(mission.cells)} waypoints, {mission.photos} photos at {alt:.1f} m"
+                   + (" above the ground" if mission.follows_terrain else "")),
         "<Folder><name>waypoints</name>" + "".join(wps) + "</Folder>",
         "<Folder><name>take-off and landing</name>" + "".join(ends) + "</Folder>",
         "</Document></kml>",

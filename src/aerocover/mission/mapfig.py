@@ -2,7 +2,9 @@
 
 Drawn with matplotlib's Agg backend (no display, no internet tiles), in
 metres of the field's UTM zone relative to its centroid, equal aspect, with
-a scale bar and the legend outside the plot.
+a scale bar and the legend outside the plot. A mission that follows a DEM
+is drawn over the ground: a hillshade (light from the north-west) with
+contour lines, the waypoints added for the terrain marked.
 """
 
 from __future__ import annotations
@@ -11,6 +13,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from .waypoints import DETOUR, TERRAIN
 
 if TYPE_CHECKING:
     from .pipeline import FieldPlan
@@ -40,6 +44,46 @@ def metric_axes(ax) -> None:
     ax.text(bx + bar / 2, by + 0.015 * (y1 - y0), f"{bar:g} m", ha="center", va="bottom", fontsize=8)
 
 
+def contour_step(span: float) -> float:
+    """A round contour interval that gives about ten lines over ``span`` metres, at least 0.5 m."""
+    return max(_nice(span * 5 / 10), 0.5) if span > 0 else 0.0
+
+
+def draw_ground(ax, plan: "FieldPlan", c0: np.ndarray) -> None:
+    """Hillshade and contours of the DEM under the field and the take-off and landing points."""
+    from matplotlib.colors import LightSource
+
+    t = plan.terrain.terrain
+    pts = np.vstack([np.asarray(plan.field.utm.bounds).reshape(2, 2), plan.takeoff_m, plan.landing_m])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    pad = 0.08 * float(max(hi - lo)) + 10.0
+    xs, ys = t.node_xy
+    cols = np.flatnonzero((xs >= lo[0] - pad) & (xs <= hi[0] + pad))
+    rows = np.flatnonzero((ys >= lo[1] - pad) & (ys <= hi[1] + pad))
+    if len(cols) < 2 or len(rows) < 2:
+        return
+    z = t.z[rows[0] : rows[-1] + 1, cols[0] : cols[-1] + 1]
+    from matplotlib import colormaps
+
+    filled = np.where(np.isfinite(z), z, np.nanmean(z))
+    # elevation in earth colours, shaded by the slopes as a light from the north-west sees them
+    rgb = LightSource(azdeg=315, altdeg=45).shade(filled, cmap=colormaps["gist_earth"], blend_mode="soft",
+                                                  vert_exag=2.0, dx=t.dx, dy=t.dy,
+                                                  vmin=float(np.nanmin(z)) - 0.25 * (float(np.nanmax(z) - np.nanmin(z)) + 1),
+                                                  vmax=float(np.nanmax(z)) + 0.25 * (float(np.nanmax(z) - np.nanmin(z)) + 1))
+    rgb[~np.isfinite(z), 3] = 0.0  # no ground: nothing drawn
+    x, y = xs[cols] - c0[0], ys[rows] - c0[1]
+    extent = (x[0] - t.dx / 2, x[-1] + t.dx / 2, y[-1] - t.dy / 2, y[0] + t.dy / 2)
+    ax.imshow(rgb, alpha=0.55, extent=extent, origin="upper", zorder=0, interpolation="bilinear")
+    span = float(np.nanmax(z) - np.nanmin(z))
+    step = contour_step(span)
+    if step > 0:
+        levels = np.arange(np.floor(np.nanmin(z) / step) * step, np.nanmax(z) + step, step)
+        cs = ax.contour(x, y, np.ma.masked_invalid(z), levels=levels, colors="#8d6e63", linewidths=0.5, zorder=1)
+        ax.clabel(cs, fontsize=6, fmt="%g m", inline=True)
+        ax.plot([], [], color="#8d6e63", lw=0.5, label=f"ground contour ({step:g} m)")
+
+
 def save_map(plan: "FieldPlan", path: str | Path, dpi: int = 120) -> None:
     """Draw the plan to ``path`` (PNG)."""
     # a bare Figure renders with the Agg canvas and leaves pyplot's backend of the caller alone
@@ -52,8 +96,12 @@ def save_map(plan: "FieldPlan", path: str | Path, dpi: int = 120) -> None:
     c0 = np.array(field.utm.centroid.coords[0])
     fig = Figure(figsize=(9, 6.5), dpi=dpi)
     ax = fig.add_axes([0.08, 0.08, 0.62, 0.84])
+    ground = plan.terrain is not None
+    if ground:
+        draw_ground(ax, plan, c0)
+    fill = (0.851, 0.937, 0.824, 0.35) if ground else "#d9efd2"  # the ground shows through the field
     for k, poly in enumerate(field.polygons):
-        ax.add_patch(MplPolygon(np.asarray(poly.exterior.coords) - c0, closed=True, fc="#d9efd2", ec="#2e7d32", lw=1.5,
+        ax.add_patch(MplPolygon(np.asarray(poly.exterior.coords) - c0, closed=True, fc=fill, ec="#2e7d32", lw=1.5,
                                 label="field" if k == 0 else None))
     hole_label = "hole (overflown, no photos needed)" if plan.options.get("holes") == "overfly" else "no-fly hole"
     for k, hole in enumerate(field.holes):
@@ -82,9 +130,13 @@ def save_map(plan: "FieldPlan", path: str | Path, dpi: int = 120) -> None:
     if plan.route.transit:
         over = fg.centres_m[plan.route.cells[~plan.route.photo]] - c0
         ax.scatter(over[:, 0], over[:, 1], s=22, marker="x", color="#ef6c00", zorder=4, label="transit (no photo)")
-    around = mission.cells < 0
+    around = mission.cells == DETOUR
     if around.any():
         ax.scatter(pts[around, 0], pts[around, 1], s=10, marker="s", color="#757575", zorder=4, label="detour around a hole")
+    added = mission.cells == TERRAIN
+    if added.any():
+        ax.scatter(pts[added, 0], pts[added, 1], s=16, marker="d", color="#6d4c41", zorder=4,
+                   label=f"added for the terrain ({int(added.sum())})")
     if len(pts) > 2:
         d = np.diff(pts, axis=0)
         h = np.arctan2(d[:, 1], d[:, 0])
@@ -96,11 +148,14 @@ def save_map(plan: "FieldPlan", path: str | Path, dpi: int = 120) -> None:
     ax.scatter(*(plan.landing_m - c0), s=90, marker="v", color="#c62828", ec="black", zorder=6, label="landing")
     metric_axes(ax)
     s = plan.summary()
-    ax.set_title(
-        f"{field.name}: {fg.n} cells, {s['route']['photos']} photos, {s['route']['transit_cells']} transit; "
-        f"{s['mission']['flight_time_s'] / 60:.1f} min at {plan.mission.speed_m_s:g} m/s",
-        fontsize=9,
-    )
+    title = (f"{field.name}: {fg.n} cells, {s['route']['photos']} photos, {s['route']['transit_cells']} transit; "
+             f"{s['mission']['flight_time_s'] / 60:.1f} min at {plan.mission.speed_m_s:g} m/s")
+    if ground:
+        t = s["terrain"]
+        title += (f"\nground {t['ground_elevation_m']['min']:.0f}-{t['ground_elevation_m']['max']:.0f} m,"
+                  f" photos {t['photo_height_above_ground_m']['min']:.1f}-{t['photo_height_above_ground_m']['max']:.1f} m"
+                  f" above it; {t['waypoints_added']} waypoint(s) added for the terrain")
+    ax.set_title(title, fontsize=9)
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False)
     ax.grid(True, lw=0.3, alpha=0.5)
     fig.savefig(str(path), format="png")

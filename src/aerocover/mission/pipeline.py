@@ -16,6 +16,13 @@ pre- and post-processing"):
 5. the mission items and the files (:mod:`aerocover.mission`), every one
    written atomically: all appear or none.
 
+With a DEM (``dem``), the altitude is the height above the ground:
+:mod:`aerocover.terrain` reads the ground, gives every waypoint its
+altitude, adds waypoints where a leg would depart from the height by more
+than the tolerance, and times the flight with its climbs and descents; the
+grid angle search, the choice of the route and the sorties all see that
+time. Without one, nothing of it runs.
+
 >>> plan = plan_field("examples/fr_vineyard_rpg2022_857.geojson", camera="phantom4rtk",
 ...                   altitude_m=60, planner="exact")          # doctest: +SKIP
 >>> write_outputs(plan, "out")                                 # doctest: +SKIP
@@ -42,13 +49,14 @@ from ..field import Field, read_field
 from ..field.gridding import AngleChoice, Coverage, FieldGrid, coverage, grid_field, search_grid
 from ..io import AtomicDir, OutputFolder, write_text_atomic, write_with_atomic
 from ..planners import Stop
-from .detour import add_detours
-from .model import TRIGGERS, Mission
+from ..terrain import TOLERANCE_M, TerrainFlight, TerrainFollowing, check_following, read_dem
+from .detour import MARGIN_M, add_detours
+from .model import FRAME_GLOBAL, FRAME_GLOBAL_RELATIVE_ALT, TRIGGERS, Mission
 from ..errors import NoPathError
 from .lawnmower import lawnmowers
 from .route import Route, plan_route
-from .sorties import Sortie, plan_sorties
-from .waypoints import Waypoints, check_style
+from .sorties import Sortie, plan_sorties, vertical_time
+from .waypoints import TERRAIN, Waypoints, check_style, item_count
 from .waypoints import build as build_waypoints
 
 #: Farthest a take-off or landing point may be from the field, metres.
@@ -105,6 +113,12 @@ class FieldPlan:
     runtime: float
     options: dict = dc_field(default_factory=dict)
     warnings: tuple[str, ...] = ()
+    terrain: TerrainFollowing | None = None
+
+    @property
+    def flight(self):
+        """The flight model that times the mission: :attr:`cost`'s, with the climbs and descents where a DEM is followed."""
+        return mission_flight(self.cost, self.terrain)
 
     @property
     def waypoints_m(self) -> np.ndarray:
@@ -117,8 +131,12 @@ class FieldPlan:
         return np.vstack([self.takeoff_m, self.waypoints.xy, self.landing_m])
 
     def mission_time_s(self) -> float:
-        """Estimated horizontal flight time from take-off point to landing point, over every sortie (climbs and descents not counted)."""
-        return sorties_seconds(self.sorties, self.takeoff_m, self.landing_m, self.cost.flight)
+        """Estimated flight time from above the take-off point to above the landing point, over every sortie.
+
+        The take-off climb and the landing are not counted; the climbs and
+        descents over the terrain between them are, where a DEM is followed.
+        """
+        return sorties_seconds(self.sorties, self.takeoff_m, self.landing_m, self.flight)
 
     def total_time_s(self) -> float:
         """Estimated flight time of every sortie, climbs and descents included."""
@@ -133,7 +151,7 @@ class FieldPlan:
         f, s, g, r, c = self.field, self.survey, self.grid, self.route, self.coverage
         rc = g.grid.cell_rc
         path_cost = r.cost
-        return {
+        out = {
             "field": {
                 "name": f.name,
                 "source": Path(f.source).name if f.source else "",
@@ -216,6 +234,57 @@ class FieldPlan:
             "runtime_s": self.runtime,
             "warnings": list(self.warnings),
         }
+        if self.terrain is not None:
+            out["route"]["terrain_waypoints"] = sum(sw.waypoints.terrain for sw in self.sorties)
+            tail = {k: out.pop(k) for k in ("runtime_s", "warnings")}
+            out["terrain"] = self.terrain_summary()
+            out.update(tail)
+        return out
+
+    def terrain_summary(self) -> dict:
+        """The ground, and the heights above it the mission flies (the summary's ``terrain``)."""
+        t = self.terrain
+        flight = self.flight
+        photo_agl, lows, highs, climb, descent, extra = [], [], [], 0.0, 0.0, 0.0
+        for sw in self.sorties:
+            pts = flight.points(np.vstack([self.takeoff_m, sw.waypoints.xy, self.landing_m]))
+            z = t.amsl(pts)
+            lo, hi = t.clearance(pts, z)
+            lows.append(lo)
+            highs.append(hi)
+            dz, _ = flight.vertical(pts)
+            climb += float(dz[dz > 0].sum())
+            descent += float(-dz[dz < 0].sum())
+            extra += flight.vertical_extra(pts)
+            shots = sw.waypoints.shots_xy
+            if len(shots):
+                photo_agl.append(flown_altitudes(pts, z, shots) - t.ground(shots, "a photo"))
+        agl = np.concatenate(photo_agl) if photo_agl else np.zeros(0)
+        ground = field_ground(t, self.field, self.grid)
+        terrain = t.terrain
+        return {
+            "dem": terrain.name,
+            "dem_crs": terrain.crs,
+            "dem_resolution_m": terrain.resolution_m,
+            "altitude_frame": t.frame,
+            "mav_frame": FRAME_GLOBAL_RELATIVE_ALT if t.frame == "relative" else FRAME_GLOBAL,
+            "height_above_ground_m": float(t.height_m),
+            "tolerance_m": float(t.tolerance_m),
+            "min_clearance_m": float(t.min_clearance_m),
+            "takeoff_elevation_m": t.takeoff_ground_m,
+            "landing_elevation_m": float(t.ground(self.landing_m.reshape(1, 2), "the landing point")[0]),
+            "ground_elevation_m": {"min": float(ground.min()), "max": float(ground.max())},
+            "photo_height_above_ground_m": {"min": float(agl.min()) if len(agl) else None,
+                                            "max": float(agl.max()) if len(agl) else None},
+            "clearance_m": {"min": float(min(lows)), "max": float(max(highs)),
+                            "note": "height above the ground along every leg, sampled every metre"},
+            "climb_m": climb,
+            "descent_m": descent,
+            "climb_note": "along the legs from above the take-off point to above the landing point; each sortie's take-off"
+                          " climb and landing descent of the height above the ground come on top",
+            "vertical_limit_s": extra,
+            "waypoints_added": sum(sw.waypoints.terrain for sw in self.sorties),
+        }
 
 
 def parse_point(value, what: str) -> tuple[float, float] | None:
@@ -293,6 +362,10 @@ def plan_field(
     repair: bool = False,
     max_point_distance_m: float = MAX_POINT_DISTANCE_M,
     callback: Callable[[int, float], None] | None = None,
+    dem: str | os.PathLike | None = None,
+    terrain_tolerance_m: float = TOLERANCE_M,
+    min_clearance_m: float | None = None,
+    altitude_frame: str = "relative",
 ) -> FieldPlan:
     """Plan a photo-survey mission over a field.
 
@@ -321,6 +394,17 @@ def plan_field(
         Allow altitudes above 120 m.
     trigger : {"image", "digicam"}
         ``IMAGE_START_CAPTURE`` or ``DO_DIGICAM_CONTROL`` at each photo.
+    dem : path, optional
+        A raster of ground elevations (:func:`aerocover.terrain.read_dem`):
+        the altitude becomes the height above the ground, which every
+        waypoint keeps, with waypoints added where a leg departs from it by
+        more than ``terrain_tolerance_m`` (metres) or would come nearer the
+        ground than ``min_clearance_m`` (default: the height less the
+        tolerance); the flight is timed with its climbs and descents.
+    altitude_frame : {"relative", "amsl"}
+        With ``dem``: mission altitudes relative to the take-off point's
+        ground (``MAV_FRAME_GLOBAL_RELATIVE_ALT``) or above mean sea level
+        (``MAV_FRAME_GLOBAL``).
 
     Raises
     ------
@@ -356,22 +440,97 @@ def plan_field(
     check_near(fld, tk_m, "the take-off", max_point_distance_m)
     check_near(fld, ld_m, "the landing", max_point_distance_m)
     cell = surv.cell_size
-    fg, choice = lay_grid(fld, surv, grid_angle, flight, connectivity=connectivity, max_cells=max_cells,
+    terrain = None
+    if dem is not None:
+        terrain = follow_dem(dem, fld, surv, tk_m, ld_m, tolerance_m=terrain_tolerance_m,
+                             min_clearance_m=min_clearance_m, frame=altitude_frame)
+    # the grid angle search times each lawnmower over the ground, its terrain waypoints added
+    search_flight = flight if terrain is None else TerrainFlight(flight, terrain, insert=True)
+    fg, choice = lay_grid(fld, surv, grid_angle, search_flight, connectivity=connectivity, max_cells=max_cells,
                           takeoff_m=tk_m, landing_m=ld_m, cells=cells)
     cost = CostModel(objective="time", cell_size=cell, flight=flight, waypoints=waypoints)
     zones = no_fly_zones(fld, holes)
     batteries = dict(altitude_m=surv.altitude_m, endurance_s=endurance_seconds(endurance_min), max_items=max_items,
                      split=split_missions)
     route, tried = best_route(fg, cost, tk_m, ld_m, zones, pattern=pattern, planner=planner, rng=seed,
-                              time_limit=time_limit, callback=callback, batteries=batteries)
+                              time_limit=time_limit, callback=callback, batteries=batteries, terrain=terrain)
     plan = make_field_plan(
         fld, surv, fg, choice, route, cost, takeoff=tk, landing=ld, takeoff_m=tk_m, landing_m=ld_m,
         note=note, trigger=trigger, seed=seed, started=t0, style=waypoints, holes=holes,
         endurance_s=batteries["endurance_s"], max_items=max_items, split=split_missions,
         options={"planner": planner if isinstance(planner, str) else getattr(planner, "__name__", "custom"),
                  "time_limit": time_limit, "pattern": pattern, "holes": holes, "candidates": tried},
+        terrain=terrain,
     )
     return plan
+
+
+def follow_dem(dem: str | os.PathLike, fld: Field, surv: Survey, takeoff_m: np.ndarray, landing_m: np.ndarray, *,
+               tolerance_m: float = TOLERANCE_M, min_clearance_m: float | None = None,
+               frame: str = "relative") -> TerrainFollowing:
+    """The DEM read over the whole flight, and the survey's height above its ground (:mod:`aerocover.terrain`).
+
+    The options are checked before the DEM is read. The DEM must cover the
+    convex hull of the field, grown by how far a photo cell's centre or a
+    detour may lie outside it, and of the take-off and landing points:
+    wherever a leg may go.
+    """
+    check_following(surv.altitude_m, tolerance_m, min_clearance_m, frame)
+    margin = max(math.hypot(*surv.cell_size) / 2.0, MARGIN_M) + 1.0
+    area = shapely.convex_hull(shapely.union_all([fld.utm.buffer(margin), Point(*takeoff_m), Point(*landing_m)]))
+    terrain = read_dem(dem, fld.projection, area, field_m=fld.utm, margin_m=margin,
+                       points_m=[("take-off", takeoff_m), ("landing", landing_m)])
+    return TerrainFollowing(terrain, surv.altitude_m, tuple(takeoff_m), tolerance_m=tolerance_m,
+                            min_clearance_m=min_clearance_m, frame=frame)
+
+
+def mission_flight(cost: CostModel, terrain: TerrainFollowing | None):
+    """The flight model that times missions: ``cost.flight``, with the climbs and descents over ``terrain``."""
+    return cost.flight if terrain is None else TerrainFlight(cost.flight, terrain)
+
+
+def mission_waypoints(fg: FieldGrid, route: Route, takeoff_m: np.ndarray, landing_m: np.ndarray, zones, style: str,
+                      terrain: TerrainFollowing | None = None) -> Waypoints:
+    """:func:`flown_waypoints`, and where a DEM is followed the waypoints the ground needs."""
+    wps = flown_waypoints(fg, route, takeoff_m, landing_m, zones, style)
+    return wps if terrain is None else terrain.waypoints(wps, takeoff_m, landing_m)
+
+
+def flown_altitudes(points_m: np.ndarray, altitudes: np.ndarray, query_m: np.ndarray, tol_m: float = 0.01) -> np.ndarray:
+    """Altitude of the straight legs of a flown polyline at points on it, taken in flight order (photos)."""
+    pts = np.asarray(points_m, dtype=float)
+    z = np.asarray(altitudes, dtype=float)
+    a, b = pts[:-1], pts[1:]
+    d = b - a
+    L2 = np.maximum((d * d).sum(axis=1), 1e-18)
+    out = np.empty(len(query_m))
+    leg = 0
+
+    def on(i, q):
+        f = float(np.clip(((q - a[i]) * d[i]).sum() / L2[i], 0.0, 1.0))
+        return float(np.hypot(*(a[i] + f * d[i] - q))), f
+
+    for k, q in enumerate(np.asarray(query_m, dtype=float)):
+        i = leg
+        while i < len(a) and on(i, q)[0] > tol_m:
+            i += 1
+        if i == len(a):  # not ahead on the path: the nearest leg
+            i = min(range(len(a)), key=lambda j: on(j, q)[0])
+        else:
+            leg = i
+        f = on(i, q)[1]
+        out[k] = z[i] + f * (z[i + 1] - z[i])
+    return out
+
+
+def field_ground(terrain: TerrainFollowing, fld: Field, fg: FieldGrid) -> np.ndarray:
+    """Ground elevations over the field: at the DEM's nodes inside it and at the cell centres."""
+    t = terrain.terrain
+    xs, ys = t.node_xy
+    X, Y = np.meshgrid(xs, ys)
+    shapely.prepare(fld.utm)
+    inside = shapely.contains_xy(fld.utm, X, Y) & np.isfinite(t.z)
+    return np.concatenate([t.z[inside], terrain.ground(fg.centres_m, "a photo cell")])
 
 
 def endurance_seconds(endurance_min: float | None) -> float | None:
@@ -431,6 +590,39 @@ def cut_sorties(wps: Waypoints, takeoff_m: np.ndarray, landing_m: np.ndarray, fl
     return sorties
 
 
+def follow_sorties(wps: Waypoints, takeoff_m: np.ndarray, landing_m: np.ndarray, flight, terrain: TerrainFollowing | None,
+                   *, altitude_m: float, endurance_s: float | None, max_items: int | None, split: bool = False,
+                   zones=()) -> tuple[Sortie, ...]:
+    """:func:`cut_sorties`, and where a DEM is followed each sortie's own legs adjusted to the ground.
+
+    A sortie's legs from the take-off point and to the landing point, and
+    the legs beside a cut inside a leg, are new: the ground under them gets
+    its waypoints too (the legs the whole mission already flies need none
+    more). Where that takes a sortie over the endurance or the items, the
+    mission is cut again within limits tightened by the excess.
+    """
+    limit_s, limit_items = endurance_s, max_items
+    for _ in range(6):
+        sorties = cut_sorties(wps, takeoff_m, landing_m, flight, altitude_m=altitude_m, endurance_s=limit_s,
+                              max_items=limit_items, split=split, zones=zones)
+        if terrain is None or len(sorties) == 1:
+            return sorties
+        followed = []
+        for sw in sorties:
+            w = terrain.waypoints(sw.waypoints, takeoff_m, landing_m)
+            t = vertical_time(altitude_m) + flight.time(np.vstack([takeoff_m, w.xy, landing_m]))
+            followed.append(replace(sw, waypoints=w, time_s=t, items=item_count(w.action)))
+        over_s = max(sw.time_s for sw in followed) - endurance_s if endurance_s is not None else 0.0
+        over_items = max(sw.items for sw in followed) - max_items if max_items is not None else 0
+        if over_s <= 1e-9 and over_items <= 0:
+            break
+        if over_s > 1e-9:
+            limit_s = limit_s - over_s - 1.0
+        if over_items > 0:
+            limit_items = limit_items - over_items
+    return tuple(followed)
+
+
 def sorties_seconds(sorties, takeoff_m: np.ndarray, landing_m: np.ndarray, flight) -> float:
     """Horizontal flight time of every sortie, from the take-off point to the landing point each."""
     return float(sum(flight.time(np.vstack([takeoff_m, s.waypoints.xy, landing_m])) for s in sorties))
@@ -438,7 +630,8 @@ def sorties_seconds(sorties, takeoff_m: np.ndarray, landing_m: np.ndarray, fligh
 
 def best_route(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m: np.ndarray, zones, *,
                pattern: str = "auto", planner="auto", rng: int = 0, time_limit: float | None = 30.0,
-               callback=None, batteries: dict | None = None) -> tuple[Route, list[dict]]:
+               callback=None, batteries: dict | None = None,
+               terrain: TerrainFollowing | None = None) -> tuple[Route, list[dict]]:
     """The route whose mission, take-off to landing, flies fastest, and what was tried.
 
     ``pattern="lawnmower"``: the lawnmower over the grid entered at its best
@@ -447,8 +640,8 @@ def best_route(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m:
     the fastest of the lawnmowers, the planner's path between the nearest
     cells and its path between the best lawnmower's end cells (the time
     limit shared between the two planner runs), so that no mission is
-    slower than the lawnmower over the same cells. ``batteries``: see
-    :func:`fastest`.
+    slower than the lawnmower over the same cells. ``batteries`` and
+    ``terrain``: see :func:`fastest`.
     """
     grid = fg.grid
     cell = cost.size
@@ -477,7 +670,7 @@ def best_route(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m:
             if pattern == "planner":
                 raise
     if pattern == "auto":
-        best_mower = fastest(fg, cost, takeoff_m, landing_m, zones, mowers)[0]
+        best_mower = fastest(fg, cost, takeoff_m, landing_m, zones, mowers, terrain=terrain)[0]
         s, e = best_mower.start, best_mower.end
         if len(candidates) == len(mowers) or (s, e) != (candidates[-1][1].start, candidates[-1][1].end):
             try:
@@ -485,7 +678,7 @@ def best_route(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m:
                                    planned(first(s, fg.nearest_cells(takeoff_m)), first(e, fg.nearest_cells(landing_m)), limit)))
             except NoPathError:
                 pass
-    return fastest(fg, cost, takeoff_m, landing_m, zones, candidates, batteries)
+    return fastest(fg, cost, takeoff_m, landing_m, zones, candidates, batteries, terrain=terrain)
 
 
 def mower_candidates(fg: FieldGrid, cost: CostModel) -> list[tuple[str, Route]]:
@@ -494,21 +687,26 @@ def mower_candidates(fg: FieldGrid, cost: CostModel) -> list[tuple[str, Route]]:
 
 
 def fastest(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m: np.ndarray, zones,
-            candidates: list[tuple[str, Route]], batteries: dict | None = None) -> tuple[Route, list[dict]]:
+            candidates: list[tuple[str, Route]], batteries: dict | None = None,
+            terrain: TerrainFollowing | None = None) -> tuple[Route, list[dict]]:
     """The candidate route whose mission flies fastest from take-off to landing, and each one's time.
 
     With ``batteries`` (the keywords of :func:`cut_sorties` after the
     flight), each is timed as flown in its sorties, transits included.
+    With ``terrain``, each is flown at the height above the ground, with
+    the waypoints that needs, and timed with its climbs and descents.
     """
+    flight = mission_flight(cost, terrain)
+
     def seconds(route: Route) -> float:
-        wps = flown_waypoints(fg, route, takeoff_m, landing_m, zones, cost.waypoints)
+        wps = mission_waypoints(fg, route, takeoff_m, landing_m, zones, cost.waypoints, terrain)
         if batteries is None:
-            return mission_seconds(wps, takeoff_m, landing_m, cost.flight)
+            return mission_seconds(wps, takeoff_m, landing_m, flight)
         try:
-            sorties = cut_sorties(wps, takeoff_m, landing_m, cost.flight, zones=zones, **batteries)
+            sorties = cut_sorties(wps, takeoff_m, landing_m, flight, zones=zones, **batteries)
         except InputError:
             return math.inf  # no sorties fit: another candidate may, else the chosen one says why
-        return sorties_seconds(sorties, takeoff_m, landing_m, cost.flight)
+        return sorties_seconds(sorties, takeoff_m, landing_m, flight)
 
     timed = [(seconds(r), name, r) for name, r in candidates]
     best = min(range(len(timed)), key=lambda k: timed[k][0])
@@ -527,6 +725,9 @@ def check_items(mission: Mission, max_items: int | None, what: str = "the missio
     n = mission.item_count
     if max_items is not None and n > max_items:
         hint = "; per-cell waypoints take two items a photo, --waypoints compact far fewer" if mission.style == "per-cell" else ""
+        added = int((mission.cells == TERRAIN).sum())
+        if added:
+            hint += f"; {added} of its waypoints follow the terrain, fewer with a larger --terrain-tolerance"
         raise InputError(
             f"{what} has {n} mission items, more than --max-items {max_items} that the autopilot stores{hint};"
             " fly higher, split the field among vehicles (--uav) or raise --max-items if the autopilot stores more"
@@ -616,6 +817,7 @@ def make_field_plan(
     endurance_s: float | None = None,
     max_items: int | None = None,
     split: bool = False,
+    terrain: TerrainFollowing | None = None,
 ) -> FieldPlan:
     """The :class:`FieldPlan` of a route over ``fg``: detours round holes, the mission, coverage, warnings.
 
@@ -625,7 +827,9 @@ def make_field_plan(
     ``endurance_s`` (climb and descent included) is cut into sorties
     (:func:`~.sorties.plan_sorties`), and with ``split`` one of more than
     ``max_items`` mission items too; a mission or sortie that is still over
-    ``max_items`` is refused.
+    ``max_items`` is refused. With ``terrain``, every waypoint flies at the
+    height above its ground, with the waypoints the legs need
+    (:func:`follow_sorties`).
     """
     proj = fld.projection
     tk, ld, tk_m, ld_m = takeoff, landing, takeoff_m, landing_m
@@ -634,7 +838,17 @@ def make_field_plan(
     ld_ll = tuple(float(v[0]) for v in proj.inverse([ld_m[0]], [ld_m[1]]))
     # legs that would cross a no-fly zone go around it instead (detour waypoints)
     zones = no_fly_zones(fld, holes)
-    wps = flown_waypoints(fg, route, tk_m, ld_m, zones, style)
+    wps = mission_waypoints(fg, route, tk_m, ld_m, zones, style, terrain)
+    heights = {}
+    if terrain is not None:
+        g_ld = float(terrain.ground(ld_m.reshape(1, 2), "the landing point")[0])
+        heights = dict(
+            takeoff_alt_m=terrain.in_frame(terrain.takeoff_ground_m + surv.altitude_m),
+            approach_alt_m=terrain.in_frame(g_ld + surv.altitude_m),
+            land_alt_m=terrain.in_frame(g_ld),
+            frame=FRAME_GLOBAL_RELATIVE_ALT if terrain.frame == "relative" else FRAME_GLOBAL,
+            home_alt_m=round(terrain.takeoff_ground_m, 2),
+        )
 
     def mission_of(w: Waypoints, label: str) -> Mission:
         lon, lat = proj.inverse(w.xy[:, 0], w.xy[:, 1])
@@ -655,12 +869,13 @@ def make_field_plan(
             shots_lonlat=fg.lonlat[w.shots],
             trigger=trigger,
             style=style,
+            **({} if terrain is None else dict(heights, altitudes_m=terrain.altitudes(w.xy))),
         )
 
     label = name or fld.name
     mission = mission_of(wps, label)
-    sorties = cut_sorties(wps, tk_m, ld_m, cost.flight, altitude_m=surv.altitude_m, endurance_s=endurance_s,
-                          max_items=max_items, split=split, zones=zones)
+    sorties = follow_sorties(wps, tk_m, ld_m, mission_flight(cost, terrain), terrain, altitude_m=surv.altitude_m,
+                             endurance_s=endurance_s, max_items=max_items, split=split, zones=zones)
     if len(sorties) == 1:
         sortie_missions = (mission,)
     else:
@@ -701,6 +916,7 @@ def make_field_plan(
         runtime=time.perf_counter() - started,
         options=options,
         warnings=tuple(warnings),
+        terrain=terrain,
     )
 
 
@@ -839,6 +1055,17 @@ def summary_text(plan: FieldPlan) -> str:
     ]
     if r["transit_reason"]:
         lines.append(f"  why transit  {r['transit_reason']}")
+    if "terrain" in s:
+        t = s["terrain"]
+        frame = "relative to the take-off point" if t["altitude_frame"] == "relative" else "above mean sea level"
+        lines += [
+            f"  terrain      {t['dem']}: ground {t['ground_elevation_m']['min']:.1f} to {t['ground_elevation_m']['max']:.1f} m"
+            f" over the field, take-off at {t['takeoff_elevation_m']:.1f} m; altitudes {frame}",
+            f"  above ground photos at {t['photo_height_above_ground_m']['min']:.1f} to {t['photo_height_above_ground_m']['max']:.1f} m,"
+            f" legs {t['clearance_m']['min']:.1f} to {t['clearance_m']['max']:.1f} m (tolerance {t['tolerance_m']:g} m);"
+            f" {t['waypoints_added']} waypoint(s) added; climb {t['climb_m']:.0f} m, descent {t['descent_m']:.0f} m"
+            + (f", {t['vertical_limit_s']:.0f} s added by the vertical speed limits" if t["vertical_limit_s"] > 0.05 else ""),
+        ]
     lines += [
         f"  path         {p['length_m']:.0f} m over the cells, {p['turns']} turns ({angles} deg)",
         f"  flight time  {m['flight_time_s'] / 60:.1f} min estimated at {m['speed_m_s']:g} m/s ({m['length_m']:.0f} m from take-off to landing),"
