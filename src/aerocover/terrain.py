@@ -49,7 +49,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -100,6 +100,8 @@ class Terrain:
         The DEM's own CRS.
     resolution_m : float
         The DEM's pixel size on the ground, metres.
+    outside : (rows, cols) bool array, optional
+        Nodes that read from outside the raster (to tell them from nodata in messages).
     """
 
     z: np.ndarray
@@ -110,6 +112,7 @@ class Terrain:
     source: str = ""
     crs: str = ""
     resolution_m: float = 0.0
+    outside: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def name(self) -> str:
@@ -256,9 +259,8 @@ def _grid_from(src, projection, area_m, label: str, source: str) -> Terrain:
 
 
 def _terrain(z, outside, x0, y0, dx, dy, source, crs, res_m) -> Terrain:
-    t = Terrain(z, x0, y0, dx, dy, source=source, crs=crs.to_string() if crs else "", resolution_m=res_m)
-    object.__setattr__(t, "_outside", outside)
-    return t
+    return Terrain(z, x0, y0, dx, dy, source=source, crs=crs.to_string() if crs else "", resolution_m=res_m,
+                   outside=outside)
 
 
 def _pixel_metres(T, area_m, to_dem) -> float:
@@ -282,7 +284,7 @@ def _check_covers(t: Terrain, area_m, field_m, points_m, margin_m: float) -> Non
     z = t.z
     lo, hi = PLAUSIBLE_M
     bad_value = np.isfinite(z) & ((z < lo) | (z > hi))
-    outside = getattr(t, "_outside", np.zeros(z.shape, dtype=bool))
+    outside = t.outside if t.outside is not None else np.zeros(z.shape, dtype=bool)
     missing = ~np.isfinite(z) | bad_value
 
     def where(geom) -> np.ndarray:
