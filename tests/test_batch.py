@@ -27,7 +27,8 @@ from aerocover.batch import Job, iter_parcels, make_client, options_sha, run_bat
 from aerocover.cli import main
 
 FILES = ("mission.plan", "mission.waypoints", "summary.json", "parcel.json")
-OPTIONS = ["--altitude", "40", "--planner", "construct", "--time-limit", "1", "--format", "plan,waypoints,summary"]
+# a given grid angle: the parcels are planned in a quarter of a second instead of two (no angle search)
+OPTIONS = ["--altitude", "40", "--grid-angle", "0", "--planner", "construct", "--time-limit", "1", "--format", "plan,waypoints,summary"]
 L93 = pyproj.Transformer.from_crs(4326, 2154, always_xy=True)
 
 
@@ -74,7 +75,7 @@ def farm(tmp_path):
 
 
 def _job(out, **kw):
-    kwargs = dict(camera="phantom4rtk", altitude_m=40.0, planner="construct", time_limit=1.0, seed=0)
+    kwargs = dict(camera="phantom4rtk", altitude_m=40.0, grid_angle=0.0, planner="construct", time_limit=1.0, seed=0)
     formats = ("plan", "waypoints", "summary")
     return Job(out=str(out), plan_kwargs=kwargs, formats=formats, options_sha=options_sha(kwargs, formats), **kw)
 
@@ -166,7 +167,7 @@ def test_a_parcel_past_its_deadline_is_stopped_and_failed(tmp_path, client):
     path = _write_layer(tmp_path / "two.gpkg", [big, _parcel(0)])
     out = tmp_path / "t"
     t0 = time.monotonic()
-    job = replace(_job(out), timeout_s=15.0, plan_kwargs=dict(_job(out).plan_kwargs, max_cells=100000))
+    job = replace(_job(out), timeout_s=15.0, plan_kwargs=dict(_job(out).plan_kwargs, max_cells=100000, grid_angle="auto"))
     result = run_batch(iter_parcels(path), job, client)
     assert time.monotonic() - t0 < 60
     first, second = result.rows
@@ -189,13 +190,13 @@ def test_a_worker_killed_mid_batch(farm, tmp_path):
                 killed.append(victim)
 
         out = tmp_path / "k"
-        result = run_batch(iter_parcels(path, id_field="code", limit=12), _job(out), c, progress=kill_once)
+        result = run_batch(iter_parcels(path, id_field="code"), _job(out), c, progress=kill_once)
     finally:
         cluster = c.cluster
         c.close()
         cluster.close()
     assert killed
-    assert [r["id"] for r in result.rows] == [f"F{k + 1:03d}" for k in range(12)]
+    assert [r["id"] for r in result.rows] == [f"F{k + 1:03d}" for k in range(20)]
     assert all(r["status"] == "planned" for r in result.rows)
     assert all(_whole(out / r["id"]) for r in result.rows)
     staged = [p for p in out.iterdir() if p.name.startswith(".") and p.name.endswith(".part")]
@@ -205,8 +206,9 @@ def test_a_worker_killed_mid_batch(farm, tmp_path):
 def test_interrupted_batch_keeps_finished_parcels_and_resumes(farm, tmp_path):
     path = farm[0]
     out = tmp_path / "i"
+    # the angle searched, so that parcels take a couple of seconds each and the interrupt comes in the middle
     cmd = [sys.executable, "-m", "aerocover", "batch", str(path), "--out", str(out), "--workers", "2", "--id-field", "code",
-           "--limit", "10", *OPTIONS]
+           *OPTIONS, "--grid-angle", "auto"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and len(list(out.glob("*/parcel.json"))) < 3:
@@ -216,14 +218,14 @@ def test_interrupted_batch_keeps_finished_parcels_and_resumes(farm, tmp_path):
     assert proc.returncode == 130
     assert "interrupted" in err and "resumes" in err
     finished = sorted(p.parent.name for p in out.glob("*/parcel.json"))
-    assert 3 <= len(finished) < 10
+    assert 3 <= len(finished) < 20
     for name in finished:
         assert _whole(out / name)
     again = subprocess.run(cmd + ["-q"], capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
     doc = json.loads((out / "batch.json").read_text())
     resumed = sorted(r["id"] for r in doc["rows"] if r.get("resumed"))
-    assert set(finished) <= set(resumed) and doc["planned"] == 10
+    assert set(finished) <= set(resumed) and doc["planned"] == 20
 
 
 def test_batch_bad_input_is_one_line(tmp_path, capsys):
