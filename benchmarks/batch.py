@@ -15,15 +15,16 @@ written as a GeoPackage in Lambert-93 as a register publishes it. Then
    not planned) with 2 workers: the peak memory of the client process, which
    holds the scheduler of the local cluster too.
 
-Each run is ``run_batch`` in this process, as ``aerocover batch`` runs it,
-on a fresh cluster; the machine should be otherwise idle.
+Each run is ``aerocover batch`` as a user types it, on a fresh cluster, its
+client's memory sampled every 0.2 s (psutil, which Dask depends on); the
+machine should be otherwise idle. "batch seconds" are those of the parcels
+(``batch.json``), "wall seconds" include starting and stopping the cluster.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import resource
 import shutil
 import subprocess
 import sys
@@ -37,7 +38,6 @@ import pyproj
 import shapely
 from shapely.geometry import Polygon, box
 
-from aerocover.batch import Job, iter_parcels, make_client, options_sha, run_batch
 
 LON0, LAT0 = -0.30, 45.40
 
@@ -82,27 +82,34 @@ def write_layer(path: Path, parcels: list[Polygon]) -> Path:
 
 
 def run(layer: Path, out: Path, *, workers: int, threads: int, limit: int, time_limit: float, dry_run: bool = False) -> dict:
-    kwargs = dict(camera="phantom4rtk", altitude_m=60.0, planner="auto", time_limit=time_limit, seed=0)
+    """``aerocover batch`` as a user runs it; its numbers, and the peak memory of its own process (the client)."""
+    import psutil
+
+    words = [sys.executable, "-m", "aerocover", "batch", str(layer), "--out", str(out), "--workers", str(workers),
+             "--threads", str(threads), "--limit", str(limit), "--id-field", "code", "--altitude", "60",
+             "--time-limit", f"{time_limit:g}", "--format", "plan,waypoints,summary", "-q"]
     if dry_run:
-        kwargs["grid_angle"] = 0.0
-    formats = ("plan", "waypoints", "summary")
-    job = Job(out=str(out), plan_kwargs=kwargs, formats=formats, options_sha=options_sha(kwargs, formats, dry_run),
-              threads=threads, dry_run=dry_run, timeout_s=3 * time_limit + 60)
-    client = make_client(workers=workers)
-    try:
-        t0 = time.perf_counter()
-        result = run_batch(iter_parcels(layer, id_field="code", limit=limit), job, client)
-        seconds = time.perf_counter() - t0
-    finally:
-        cluster = client.cluster
-        client.close()
-        cluster.close()
-    ok = [r for r in result.rows if r["status"] in ("planned", "gridded")]
+        words += ["--dry-run", "--grid-angle", "0"]
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(words)
+    client = psutil.Process(proc.pid)
+    peak = 0
+    while proc.poll() is None:
+        try:
+            peak = max(peak, client.memory_info().rss)
+        except psutil.NoSuchProcess:
+            break
+        time.sleep(0.2)
+    wall = time.perf_counter() - t0
+    if proc.returncode not in (0, 5):
+        raise SystemExit(f"aerocover batch exited with {proc.returncode}")
+    doc = json.loads((out / "batch.json").read_text())
+    ok = [r for r in doc["rows"] if r["status"] in ("planned", "gridded")]
     return {
-        "workers": workers, "threads": threads, "parcels": len(result.rows), "ok": len(ok), "failed": result.failed,
-        "seconds": seconds, "per_min": 60 * len(result.rows) / seconds,
+        "workers": workers, "threads": threads, "parcels": doc["parcels"], "ok": len(ok), "failed": doc["failed"],
+        "seconds": doc["seconds"], "wall": wall, "per_min": 60 * doc["parcels"] / doc["seconds"],
         "flight_min": sum(r.get("flight_min") or 0 for r in ok), "cells": sum(r.get("cells") or 0 for r in ok),
-        "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "rss_mb": peak / 2**20,
     }
 
 
@@ -112,13 +119,7 @@ def main(argv=None) -> int:
     ap.add_argument("--dry-parcels", type=int, default=10_000)
     ap.add_argument("--time-limit", type=float, default=2.0)
     ap.add_argument("--out", type=Path, help="write the tables (Markdown) here")
-    ap.add_argument("--dry-only", type=Path, metavar="LAYER", help=argparse.SUPPRESS)  # the dry run, in a process of its own
     args = ap.parse_args(argv)
-    if args.dry_only:
-        with tempfile.TemporaryDirectory(prefix="aerocover-dry-") as d:
-            dry = run(args.dry_only, Path(d), workers=2, threads=1, limit=args.dry_parcels, time_limit=args.time_limit, dry_run=True)
-        print(json.dumps(dry))
-        return 0
     work = Path(tempfile.mkdtemp(prefix="aerocover-batch-"))
     try:
         layer = write_layer(work / "farmland.gpkg", farmland(max(args.parcels, args.dry_parcels)))
@@ -130,10 +131,7 @@ def main(argv=None) -> int:
                     time_limit=args.time_limit)
             runs.append(r)
             print(r, file=sys.stderr, flush=True)
-        # the client's memory, measured in a process that does nothing else
-        done = subprocess.run([sys.executable, __file__, "--dry-only", str(layer), "--dry-parcels", str(args.dry_parcels)],
-                              capture_output=True, text=True, check=True)
-        dry = json.loads(done.stdout.strip().splitlines()[-1])
+        dry = run(layer, work / "dry", workers=2, threads=1, limit=args.dry_parcels, time_limit=args.time_limit, dry_run=True)
         print(dry, file=sys.stderr, flush=True)
     finally:
         shutil.rmtree(work, ignore_errors=True)
@@ -142,19 +140,20 @@ def main(argv=None) -> int:
         f"Layer: {args.parcels} generated parcels of {min(ha):.2f} to {max(ha):.2f} ha ({sum(ha):.0f} ha in all), GeoPackage in"
         f" Lambert-93; Phantom 4 RTK at 60 m, planner auto, --time-limit {args.time_limit:g}, seed 0.",
         "",
-        "| workers | solver threads per parcel | parcels | failed | seconds | parcels per minute | flight minutes in all |",
-        "|---:|---:|---:|---:|---:|---:|---:|",
+        "| workers | solver threads per parcel | parcels | failed | batch seconds | wall seconds | parcels per minute | flight minutes in all |",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in runs:
-        lines.append(f"| {r['workers']} | {r['threads']} | {r['parcels']} | {r['failed']} | {r['seconds']:.0f} | {r['per_min']:.1f} |"
-                     f" {r['flight_min']:.1f} |")
+        lines.append(f"| {r['workers']} | {r['threads']} | {r['parcels']} | {r['failed']} | {r['seconds']:.0f} | {r['wall']:.0f} |"
+                     f" {r['per_min']:.1f} | {r['flight_min']:.1f} |")
     lines += [
         "",
         f"- speed-up of 2 workers over 1: **{two['per_min'] / one['per_min']:.2f}** (target at least 1.8)",
         f"- flight minutes, 2 solver threads per parcel against 1: **{100 * (wide['flight_min'] / one['flight_min'] - 1):+.2f} %**"
         " (target within 2 %)",
         f"- dry run over {dry['parcels']} parcels (read and gridded at a fixed angle, 2 workers): {dry['seconds']:.0f} s,"
-        f" {dry['cells']} cells; peak memory of the client process (scheduler included) **{dry['rss_mb']:.0f} MB**"
+        f" {dry['cells']} cells; peak memory of the client process (the scheduler of the local cluster included, the workers"
+        f" not) **{dry['rss_mb']:.0f} MB**"
         " (target below 500 MB)",
     ]
     text = "\n".join(lines) + "\n"
