@@ -244,7 +244,7 @@ def _gdal_path(path: Path) -> str:
                 names = z.namelist()
         except zipfile.BadZipFile:
             raise InputError(f"{path}: not a zip archive") from None
-        gdbs = sorted({n.split(".gdb/")[0] + ".gdb" for n in names if ".gdb/" in n.lower().replace(".GDB/", ".gdb/")})
+        gdbs = sorted({n[: n.lower().index(".gdb/") + 4] for n in names if ".gdb/" in n.lower()})  # the folder, as named
         if gdbs and not any(n.lower().endswith((".shp", ".kml", ".gpkg", ".geojson")) for n in names):
             return f"/vsizip/{path}/{gdbs[0]}"
         if not any(n.lower().endswith((".shp", ".kml", ".gpkg", ".geojson", ".fgb", ".gml", ".dxf")) for n in names):
