@@ -266,3 +266,49 @@ def test_index_page_in_headless_chromium(farm, tmp_path, client):
     assert all(f'id="parcel-F{k + 1:03d}"' in dom for k in range(6))
     console = [line for line in run.stderr.splitlines() if "CONSOLE" in line or "Failed to load resource" in line]
     assert console == []
+
+
+def test_batch_follows_the_terrain_of_one_dem_for_every_parcel(tmp_path):
+    import rasterio
+    from rasterio.transform import from_origin
+
+    from pymavlink import mavwp
+
+    polys = [_parcel(k) for k in range(3)]
+    path = _write_layer(tmp_path / "slope.gpkg", polys)
+    # one DEM for the farm, in Lambert-93 as the national elevation models are: ground rising 15 % to the east
+    x0, y0 = L93.transform(-0.297, 45.513)
+    x1, y1 = L93.transform(-0.278, 45.518)
+    res = 5.0
+    w, h = int((x1 - x0) / res), int((y1 - y0) / res)
+    xs = x0 + res * (np.arange(w) + 0.5)
+    z = np.tile(100.0 + 0.15 * (xs - x0), (h, 1)).astype("float32")
+    dem = tmp_path / "dem.tif"
+    with rasterio.open(dem, "w", driver="GTiff", width=w, height=h, count=1, dtype="float32", crs="EPSG:2154",
+                       transform=from_origin(x0, y1, res, res)) as dst:
+        dst.write(z, 1)
+    out = tmp_path / "t"
+    assert main(["batch", str(path), "--out", str(out), "--workers", "2", "--id-field", "code", "--dem", str(dem),
+                 *OPTIONS, "-q"]) == 0
+    rows = _rows(out)
+    assert [r["status"] for r in rows] == ["planned"] * 3
+    lo = [float(r["ground_m"].split("-")[0]) for r in rows]
+    assert lo == sorted(lo) and lo[-1] - lo[0] > 15  # the parcels lie further up the slope, eastwards
+    for r in rows:
+        s = json.loads((out / r["id"] / "summary.json").read_text())
+        t = s["terrain"]
+        assert t["dem"].endswith("dem.tif") and t["altitude_frame"] == "relative"
+        assert t["photo_height_above_ground_m"]["min"] == pytest.approx(40.0, abs=0.5)
+        loader = mavwp.MAVWPLoader()
+        loader.load(str(out / r["id"] / "mission.waypoints"))
+        alts = [loader.wp(k).z for k in range(1, loader.count()) if loader.wp(k).command == 16]
+        assert max(alts) - min(alts) > 5  # the waypoints climb with the ground, relative to the take-off point's
+    # the same command again skips them all; another DEM replans them all
+    assert main(["batch", str(path), "--out", str(out), "--workers", "2", "--id-field", "code", "--dem", str(dem),
+                 *OPTIONS, "-q"]) == 0
+    assert all(r.get("resumed") for r in json.loads((out / "batch.json").read_text())["rows"])
+    with rasterio.open(dem, "r+") as dst:
+        dst.write(z + 10.0, 1)
+    assert main(["batch", str(path), "--out", str(out), "--workers", "2", "--id-field", "code", "--dem", str(dem),
+                 *OPTIONS, "-q"]) == 0
+    assert not any(r.get("resumed") for r in json.loads((out / "batch.json").read_text())["rows"])

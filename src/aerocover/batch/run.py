@@ -32,7 +32,7 @@ from .task import Job, done_before, failed_row, plan_parcel
 
 #: Columns of ``batch.csv``, in order.
 COLUMNS = ("id", "number", "name", "status", "area_ha", "cells", "photos", "turns", "flight_min", "sorties", "items",
-           "planner", "planner_status", "seconds", "error")
+           "terrain_waypoints", "ground_m", "planner", "planner_status", "seconds", "error")
 
 #: The file that marks a folder as a batch's, with the options it was run with.
 BATCH_MANIFEST = ".aerocover-batch.json"

@@ -163,7 +163,7 @@ def _plan_and_write(parcel, job: Job, t0: float) -> dict:
                           repair=bool(job.plan_kwargs.get("repair")))
     if job.dry_run:
         return _grid_row(parcel, field, job, t0)
-    kwargs = {k: v for k, v in job.plan_kwargs.items() if k not in ("repair", "exclude")}
+    kwargs = {k: v for k, v in job.plan_kwargs.items() if k not in ("repair", "exclude", "dem_sha256")}
     plan = plan_field(field, takeoff=parcel.takeoff, landing=parcel.landing, **kwargs)
     folder = Path(job.out) / parcel.id
     write_outputs(plan, folder, list(job.formats), overwrite=True)
@@ -175,6 +175,8 @@ def _plan_and_write(parcel, job: Job, t0: float) -> dict:
 
 def _row(parcel, s: dict, seconds: float) -> dict:
     m = s["mission"]
+    terrain = s.get("terrain") or {}
+    ground = terrain.get("ground_elevation_m") or {}
     return {
         "id": parcel.id,
         "number": parcel.number,
@@ -192,6 +194,8 @@ def _row(parcel, s: dict, seconds: float) -> dict:
         "seconds": round(seconds, 2),
         "error": "",
         "warnings": len(s["warnings"]),
+        "terrain_waypoints": terrain.get("waypoints_added", ""),
+        "ground_m": f"{ground['min']:.1f}-{ground['max']:.1f}" if ground else "",
     }
 
 

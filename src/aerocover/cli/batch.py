@@ -16,7 +16,7 @@ import sys
 from ..errors import InputError
 from ..mission import OUTPUTS, parse_formats
 from . import add_verbosity
-from .plan import add_survey_arguments, positive_int, survey_options
+from .plan import add_survey_arguments, add_terrain_arguments, positive_int, survey_options, terrain_options
 
 #: Exit code of a batch that finished with some parcels failed.
 SOME_FAILED = 5
@@ -69,6 +69,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     lay.add_argument("--holes", choices=("avoid", "overfly"), default="avoid", help="the parcels' holes: avoid (default) or overfly")
     lay.add_argument("--repair", action="store_true", help="repair invalid boundaries with make_valid instead of failing them")
     add_survey_arguments(p)
+    add_terrain_arguments(p)
     o = p.add_argument_group("output")
     o.add_argument("--format", default="all", metavar="LIST", help=f"each parcel's files, a subset of: {', '.join(OUTPUTS)} (default all)")
     o.add_argument("--dry-run", action="store_true", help="read and grid every parcel, plan and write none (batch.csv has the cells)")
@@ -92,6 +93,7 @@ def run(args: argparse.Namespace) -> int:
     kwargs = survey_options(args, None)
     kwargs.pop("callback", None)
     kwargs.pop("exclude", None)
+    kwargs.update(dem_options(args))
     timeout = args.parcel_timeout or 3 * float(args.time_limit) + 60.0
     parcels_options = dict(layer=args.layer, where=args.where, id_field=args.id_field, takeoff_fields=args.takeoff_fields,
                            landing_fields=args.landing_fields, crs=args.crs, limit=args.limit)
@@ -137,6 +139,27 @@ def run(args: argparse.Namespace) -> int:
                 print(f"  failed  {r['id']}: {r.get('error')}")
         print(f"  files   batch.csv, batch.json{'' if args.dry_run else ', overview.png, index.html'} and one folder per parcel in {args.out}")
     return SOME_FAILED if result.failed else 0
+
+
+def dem_options(args: argparse.Namespace) -> dict:
+    """Terrain following for every parcel: the DEM by its absolute path (the workers' folder may not be ours),
+    and its fingerprint, so that a rerun over another DEM replans."""
+    import hashlib
+    from pathlib import Path
+
+    terrain = terrain_options(args)
+    if not terrain:
+        return {}
+    dem = Path(terrain["dem"])
+    if not dem.is_file():
+        raise InputError(f"{dem}: no such DEM file")
+    h = hashlib.sha256()
+    with open(dem, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    terrain["dem"] = str(dem.resolve())
+    terrain["dem_sha256"] = h.hexdigest()
+    return terrain
 
 
 def dashboard(client) -> str | None:
