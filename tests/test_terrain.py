@@ -456,7 +456,6 @@ BAD = [
     (["--dem", "{d}/hill.tif", "--altitude-frame", "agl"], "invalid choice: 'agl'"),
     (["--terrain-tolerance", "3"], "--terrain-tolerance needs --dem"),
     (["--altitude-frame", "amsl"], "--altitude-frame needs --dem"),
-    (["--dem", "{d}/hill.tif", "--uav", "3.1968,43.38079", "--uav", "3.19636,43.38180"], "--dem is not supported with --uav"),
 ]
 
 
@@ -487,3 +486,23 @@ def test_nodata_away_from_the_flight_is_no_matter(tmp_path):
     xy, z = flown(items, hill, frame=3)
     c = clearance(xy, z, hill)
     assert c.min() >= H - TOL - DEM_EPS and c.max() <= H + TOL + DEM_EPS
+
+
+def test_a_fleet_follows_the_terrain_each_vehicle_from_its_own_take_off(tmp_path):
+    dem = write_dem(tmp_path / "hill.tif", hill)
+    out = tmp_path / "fleet"
+    a, b = (3.19680, 43.38079), (3.19636, 43.38180)
+    assert main(["plan", str(EXAMPLE), "--dem", str(dem), "--altitude", str(H), "--out", str(out), *FAST, *ANGLE,
+                 "--uav", f"{a[0]},{a[1]}", "--uav", f"{b[0]},{b[1]}", "-q"]) == 0
+    photographed = 0
+    for name, tk in (("uav1", a), ("uav2", b)):
+        items = read_wpl(out / name / "mission.waypoints")
+        assert abs(items[1].y - tk[0]) < 1e-7 and abs(items[1].x - tk[1]) < 1e-7
+        xy, z = flown(items, hill, frame=3)  # relative to this vehicle's own take-off point's ground
+        for it in photo_waypoints(items):
+            above = it.z + hill(*_utm(items[1].y, items[1].x)[0]) - hill(*_utm(it.y, it.x)[0])
+            assert above == pytest.approx(H, abs=0.5)
+        c = clearance(xy, z, hill)
+        assert c.min() >= H - TOL - DEM_EPS and c.max() <= H + TOL + DEM_EPS
+        photographed += len(photo_waypoints(items))
+    assert photographed >= 2

@@ -242,8 +242,6 @@ def terrain_options(args: argparse.Namespace) -> dict:
         if given:
             raise InputError(f"{given[0]} needs --dem, an elevation model to follow")
         return {}
-    if wants_fleet(args):
-        raise InputError("--dem is not supported with --uav or --fleet yet: plan each vehicle's part on its own")
     return dict(dem=args.dem, terrain_tolerance_m=TOLERANCE_M if args.terrain_tolerance is None else args.terrain_tolerance,
                 min_clearance_m=args.min_clearance, altitude_frame=args.altitude_frame or "relative")
 
@@ -268,7 +266,7 @@ def run(args: argparse.Namespace) -> int:
                             layer=args.layer, feature=args.feature, where=args.where, crs=args.crs)
     OutputFolder(args.out, field_identity(args.field), overwrite=args.overwrite).check()
     if wants_fleet(args):
-        return run_fleet_plan(args, formats, progress)
+        return run_fleet_plan(args, formats, progress, terrain)
     kwargs = survey_options(args, progress)
     plan = with_progress(progress, plan_field, args.field, takeoff=args.takeoff, landing=args.landing, **kwargs, **terrain)
     write_outputs(plan, args.out, formats, geofence=args.geofence, overwrite=args.overwrite)

@@ -27,7 +27,7 @@ def wants_fleet(args: argparse.Namespace) -> bool:
     return bool(getattr(args, "uav", None) or getattr(args, "fleet", None))
 
 
-def run_fleet_plan(args: argparse.Namespace, formats: list[str], progress=None) -> int:
+def run_fleet_plan(args: argparse.Namespace, formats: list[str], progress=None, terrain: dict | None = None) -> int:
     """Plan and write a fleet mission; print the fleet summary (or its JSON)."""
     if args.uav and args.fleet:
         raise InputError("give the vehicles either as --uav options or in a --fleet file, not both")
@@ -38,7 +38,7 @@ def run_fleet_plan(args: argparse.Namespace, formats: list[str], progress=None) 
 
     if progress is not None:
         progress = Progress(None)  # many planner runs: show the time spent, not one run's limit
-    plan = with_progress(progress, plan_fleet_field, args.field, vehicles, **survey_options(args, progress))
+    plan = with_progress(progress, plan_fleet_field, args.field, vehicles, **survey_options(args, progress), **(terrain or {}))
     write_fleet_outputs(plan, args.out, formats, geofence=args.geofence, overwrite=args.overwrite)
     if args.json:
         json.dump(plan.summary(), sys.stdout, indent=1)

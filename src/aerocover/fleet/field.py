@@ -68,6 +68,7 @@ from ..mission.pipeline import (
     endurance_seconds,
     fastest,
     field_for,
+    follow_dem,
     lay_grid,
     make_field_plan,
     mower_candidates,
@@ -81,6 +82,7 @@ from ..mission.pipeline import (
 from ..mission.route import plan_route
 from ..mission.waypoints import check_style
 from ..planners import Stop
+from ..terrain import TOLERANCE_M
 from .model import FleetProblem, make_fleet
 from .plan import FleetParams, _child_seeds, _Planner, search_split
 from .report import split_strings
@@ -342,6 +344,10 @@ def plan_fleet_field(
     params: FleetParams | None = None,
     callback: Callable[[int, float], None] | None = None,
     split: str = "balanced",
+    dem: str | os.PathLike | None = None,
+    terrain_tolerance_m: float = TOLERANCE_M,
+    min_clearance_m: float | None = None,
+    altitude_frame: str = "relative",
 ) -> FleetFieldPlan:
     """Split a field among ``vehicles`` and plan one mission each.
 
@@ -350,7 +356,10 @@ def plan_fleet_field(
     to every planner run (the search plans each part a few times);
     ``callback`` is passed to every planner run. ``split`` is that of
     :func:`aerocover.fleet.plan_fleet` (the nearest-site baselines are for
-    benchmarks).
+    benchmarks). With ``dem`` every vehicle flies its part at the height
+    above the ground (its altitudes relative to its own take-off point's
+    ground, or AMSL), its route chosen and timed with the climbs and
+    descents; the split itself is balanced on level flight times.
 
     Raises
     ------
@@ -392,6 +401,8 @@ def plan_fleet_field(
         check_near(fld, ld_m, f"{names[i]}'s landing", max_point_distance_m)
         points_m.append((tk_m, ld_m))
         notes.append(note)
+    terrains = [follow_dem(dem, fld, surv, tk_m, ld_m, tolerance_m=terrain_tolerance_m, min_clearance_m=min_clearance_m,
+                           frame=altitude_frame) if dem is not None else None for tk_m, ld_m in points_m]
     cell = surv.cell_size
     fg, choice = lay_grid(fld, surv, grid_angle, base_flight, connectivity=connectivity, max_cells=max_cells, cells=cells)
     costs = [CostModel(objective="time", cell_size=cell, flight=f, waypoints=waypoints) for f in flights]
@@ -444,7 +455,8 @@ def plan_fleet_field(
             candidates += mower_candidates(sub, problem.cost)
         batteries = dict(altitude_m=surv.altitude_m, max_items=max_items, split=split_missions,
                          endurance_s=v.endurance_s if v.endurance_s is not None else endurance_seconds(endurance_min))
-        route, tried = fastest(sub, problem.cost, *points_m[k], no_fly_zones(fld, holes), candidates, batteries)
+        route, tried = fastest(sub, problem.cost, *points_m[k], no_fly_zones(fld, holes), candidates, batteries,
+                               terrain=terrains[k])
         part = make_field_plan(
             fld, surv, sub, choice, route, problem.cost, takeoff=v.takeoff, landing=v.landing or v.takeoff,
             takeoff_m=points_m[k][0], landing_m=points_m[k][1], note=notes[k], trigger=trigger, seed=seeds[k],
@@ -452,6 +464,7 @@ def plan_fleet_field(
             endurance_s=batteries["endurance_s"], max_items=max_items, split=split_missions,
             options={"planner": str(planner), "time_limit": time_limit, "vehicle": names[k], "pattern": pattern,
                      "holes": holes, "candidates": tried},
+            terrain=terrains[k],
         )
         part_warnings = [w for w in part.warnings if not w.startswith(("the boundary was repaired", "reading the boundary"))]
         if len(part.sorties) > 1:
