@@ -162,3 +162,19 @@ class MissionItems:
 
     def wp(self, k: int):
         return self._rows[k]
+
+
+def mavsdk_import(path):
+    """What MAVSDK's ``MissionRaw.import_qgroundcontrol_mission`` reads from a ``.plan`` file (mission, fence, rally)."""
+    from mavsdk import ComponentType, Configuration, Mavsdk
+    from mavsdk.plugins.mission_raw import MissionRaw
+    from pymavlink.dialects.v20 import common as mavlink2
+
+    sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    sdk.add_any_connection("raw://")
+    mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+    heartbeat = mav.heartbeat_encode(mavlink2.MAV_TYPE_QUADROTOR, mavlink2.MAV_AUTOPILOT_PX4, 0, 0, 0).pack(mav)
+    sdk.pass_received_raw_bytes(bytes(heartbeat))
+    system = sdk.first_autopilot(timeout_s=5.0)
+    assert system is not None
+    return MissionRaw(system).import_qgroundcontrol_mission(str(path))

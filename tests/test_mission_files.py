@@ -19,7 +19,7 @@ from aerocover.mission.model import (
     NAV_WAYPOINT,
 )
 
-from fieldplan_support import HOLES, MissionItems, camera_replay, field_truth, footprints
+from fieldplan_support import HOLES, MissionItems, camera_replay, field_truth, footprints, mavsdk_import
 
 TAKEOFF = (23.80505, 58.84381)  # 60 m south-west of the field
 LANDING = (23.81000, 58.84500)  # 45 m east of it
@@ -146,24 +146,9 @@ def test_wpl_layout(planned):
     assert lines[1].split("\t")[:4] == ["0", "1", "0", "16"]
 
 
-def _mavsdk_import(path):
-    from mavsdk import ComponentType, Configuration, Mavsdk
-    from mavsdk.plugins.mission_raw import MissionRaw
-    from pymavlink.dialects.v20 import common as mavlink2
-
-    sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
-    sdk.add_any_connection("raw://")
-    mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
-    heartbeat = mav.heartbeat_encode(mavlink2.MAV_TYPE_QUADROTOR, mavlink2.MAV_AUTOPILOT_PX4, 0, 0, 0).pack(mav)
-    sdk.pass_received_raw_bytes(bytes(heartbeat))
-    system = sdk.first_autopilot(timeout_s=5.0)
-    assert system is not None
-    return MissionRaw(system).import_qgroundcontrol_mission(str(path))
-
-
 def test_plan_imported_by_mavsdk(planned):
     plan, out = planned
-    data = _mavsdk_import(out / "mission.plan")
+    data = mavsdk_import(out / "mission.plan")
     check_mission_read_back(MissionItems(data.mission_items), plan, tol_m=0.02)  # degrees * 1e7: about 1 cm
 
 
@@ -193,7 +178,7 @@ def test_geofence_is_the_field_and_its_holes(planned):
     check_fence([fence_rings(p["polygon"]) for p in fence if p["inclusion"]],
                 [fence_rings(p["polygon"]) for p in fence if not p["inclusion"]], tol_m=1e-6)
     # as MAVSDK reads it: NAV_FENCE_POLYGON_VERTEX_INCLUSION (5001) and _EXCLUSION (5002), param 1 the vertex count
-    items, rings = list(_mavsdk_import(out / "mission.plan").geofence_items), {5001: [], 5002: []}
+    items, rings = list(mavsdk_import(out / "mission.plan").geofence_items), {5001: [], 5002: []}
     while items:
         k = int(items[0].param1)
         ring, items = items[:k], items[k:]
@@ -344,7 +329,7 @@ def test_digicam_trigger_and_format_subset(planned, tmp_path):
     cmds = [it["command"] for it in items]
     assert IMAGE_START_CAPTURE not in cmds and cmds.count(DO_DIGICAM_CONTROL) == plan.grid.n
     assert all(it["params"][4] == 1 for it in items if it["command"] == DO_DIGICAM_CONTROL)
-    data = _mavsdk_import(tmp_path / "mission.plan")
+    data = mavsdk_import(tmp_path / "mission.plan")
     assert [i.command for i in data.mission_items] == cmds
 
 
@@ -392,7 +377,7 @@ def test_compact_wpl_read_by_pymavlink(compacted):
 
 def test_compact_plan_imported_by_mavsdk(compacted):
     plan, out = compacted
-    data = _mavsdk_import(out / "mission.plan")
+    data = mavsdk_import(out / "mission.plan")
     check_mission_read_back(MissionItems(data.mission_items), plan, tol_m=0.02)
     cmds = [i.command for i in data.mission_items]
     assert IMAGE_START_CAPTURE not in cmds and DO_SET_CAM_TRIGG_DIST in cmds

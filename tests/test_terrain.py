@@ -29,7 +29,7 @@ from aerocover.mission.model import DO_SET_CAM_TRIGG_DIST, NAV_LAND, NAV_TAKEOFF
 from aerocover.mission.waypoints import TERRAIN
 from aerocover.terrain import TerrainFlight, TerrainFollowing, Terrain
 
-from fieldplan_support import DATA, EXAMPLE, camera_replay
+from fieldplan_support import DATA, EXAMPLE, camera_replay, mavsdk_import
 
 FIELD = read_field(EXAMPLE)  # the 0.78 ha vineyard, UTM zone 31N
 PROJ = FIELD.projection
@@ -143,21 +143,6 @@ def clearance(xy, z, ground, step=0.5):
     return np.concatenate(out)
 
 
-def mavsdk_import(path):
-    from mavsdk import ComponentType, Configuration, Mavsdk
-    from mavsdk.plugins.mission_raw import MissionRaw
-    from pymavlink.dialects.v20 import common as mavlink2
-
-    sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
-    sdk.add_any_connection("raw://")
-    mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
-    heartbeat = mav.heartbeat_encode(mavlink2.MAV_TYPE_QUADROTOR, mavlink2.MAV_AUTOPILOT_PX4, 0, 0, 0).pack(mav)
-    sdk.pass_received_raw_bytes(bytes(heartbeat))
-    system = sdk.first_autopilot(timeout_s=5.0)
-    assert system is not None
-    return MissionRaw(system).import_qgroundcontrol_mission(str(path)).mission_items
-
-
 def plan_cli(tmp_path, dem, *words, out="m"):
     folder = tmp_path / out
     words = [*FAST, *FILES, *ANGLE, *words]  # the test's own words come last, and win
@@ -195,7 +180,7 @@ def test_every_photo_at_the_height_and_every_leg_within_the_tolerance(tmp_path, 
     # the home row carries the take-off point's elevation
     assert items[0].z == pytest.approx(float(ground(*_utm(items[0].y, items[0].x)[0])), abs=DEM_EPS)
     # MAVSDK reads the same altitudes from the .plan
-    got = mavsdk_import(out / "mission.plan")
+    got = mavsdk_import(out / "mission.plan").mission_items
     assert len(got) == len(items) - 1
     for g, it in zip(got, items[1:]):
         assert (g.command, g.frame) == (it.command, it.frame)
@@ -231,7 +216,7 @@ def test_above_mean_sea_level_and_a_larger_clearance(tmp_path):
     plan = json.loads((out / "mission.plan").read_text())
     assert plan["mission"]["globalPlanAltitudeMode"] == 2
     assert {it.get("AltitudeMode") for it in plan["mission"]["items"] if it["frame"] == 0} == {2}
-    got = mavsdk_import(out / "mission.plan")
+    got = mavsdk_import(out / "mission.plan").mission_items
     assert [g.z for g in got if g.frame == 0] == pytest.approx([it.z for it in items[1:] if it.frame == 0], abs=1e-3)
     # the landing item on the ground there, the take-off's climb to the height above it
     assert items[-1].z == pytest.approx(float(hill(*_utm(items[-1].y, items[-1].x)[0])), abs=DEM_EPS)
