@@ -7,7 +7,6 @@ the landing are where they were asked, to 1e-7 degrees.
 """
 
 import json
-import math
 
 import numpy as np
 import pyproj
@@ -23,7 +22,7 @@ from aerocover.errors import InputError
 from aerocover.field import from_geometry, utm_for
 from aerocover.mission import plan_field, write_outputs
 
-from fieldplan_support import camera_replay
+from fieldplan_support import camera_replay, footprints
 
 FAST = dict(camera="phantom4rtk", altitude_m=40, planner="construct", time_limit=1.0)
 NAV_TAKEOFF, NAV_LAND = 22, 21
@@ -53,12 +52,7 @@ def _read_wpl(path):
 def _footprints_cover(field, shots, angle_deg, along_m, across_m) -> float:
     """The share of the field (holes excepted) inside the union of the photos' footprints, built from the shots."""
     x, y = field.projection.forward(shots[:, 0], shots[:, 1])
-    b = math.radians(angle_deg)
-    u = np.array([math.sin(b), math.cos(b)])  # the flight direction
-    v = np.array([-u[1], u[0]])
-    a, c = along_m / 2, across_m / 2
-    corners = np.array([a * u + c * v, -a * u + c * v, -a * u - c * v, a * u - c * v])
-    photos = shapely.union_all([Polygon(corners + (px, py)) for px, py in zip(x, y)])
+    photos = shapely.union_all(footprints(np.column_stack([x, y]), along_m, across_m, angle_deg))
     return 1.0 - field.utm.difference(photos).area / field.utm.area
 
 

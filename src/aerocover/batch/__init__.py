@@ -7,7 +7,7 @@
 
 from .parcels import Parcel, choose_layer, iter_parcels
 from .report import save_overview, write_index
-from .run import BatchResult, BatchProgress, check_folder, make_client, options_sha, run_batch, write_tables
+from .run import BatchProgress, BatchResult, check_folder, dashboard_link, make_client, options_sha, run_batch, write_tables
 from .task import Job, plan_parcel
 
 __all__ = [
@@ -17,6 +17,7 @@ __all__ = [
     "Parcel",
     "check_folder",
     "choose_layer",
+    "dashboard_link",
     "iter_parcels",
     "make_client",
     "options_sha",

@@ -67,24 +67,13 @@ def folder_name(value) -> str:
 
 def choose_layer(path: str | Path, layer: str | None = None) -> tuple[str, str]:
     """The layer of polygons to read (and the path GDAL opens); several and no ``layer``: refused with their names."""
-    import pyogrio
-    from pyogrio.errors import DataSourceError
-
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: no such file")
-    source = readers._gdal_path(path)
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            layers = [(str(n), str(t)) for n, t in pyogrio.list_layers(source)]
-    except DataSourceError as e:
-        raise readers._unreadable(path, e) from None
+    source, layers = readers.list_layers(path)
     names = [n for n, _ in layers]
     if layer is not None:
-        if layer not in names:
-            raise InputError(f"{path}: no layer {layer!r}; the layers are {', '.join(names)}")
-        return source, layer
+        return source, readers.check_layer(path, names, layer)
     polygonal = [n for n, t in layers if "polygon" in t.lower() or t.lower() in ("unknown", "geometrycollection")]
     if len(polygonal) == 1 or (polygonal and len(layers) == 1):
         return source, polygonal[0]
@@ -120,9 +109,8 @@ def iter_parcels(
     source, name = choose_layer(path, layer)
     info = pyogrio.read_info(source, layer=name)
     fields = [str(f) for f in info["fields"]]
-    for given, what in ((id_field, "--id-field"),):
-        if given is not None and given not in fields:
-            raise InputError(f"{path}: {what} {given!r} is not a field of layer {name!r} (its fields: {', '.join(fields) or 'none'})")
+    if id_field is not None and id_field not in fields:
+        raise InputError(f"{path}: --id-field {id_field!r} is not a field of layer {name!r} (its fields: {', '.join(fields) or 'none'})")
     points = {}
     for given, default, what in ((takeoff_fields, TAKEOFF_FIELDS, "--takeoff-fields"), (landing_fields, LANDING_FIELDS, "--landing-fields")):
         pair = given or default
@@ -131,29 +119,22 @@ def iter_parcels(
             raise InputError(f"{path}: {what} {','.join(given)}: no field {missing[0]!r} in layer {name!r}")
         points[what] = pair if not missing else None
     layer_crs = info.get("crs") or crs
-    number, done, seen = 0, 0, set()
-    skip = 0
-    while limit is None or done < limit:
-        want = chunk if limit is None else min(chunk, limit - done)
+    number, seen = 0, set()  # rows read so far, ids given so far
+    while limit is None or number < limit:
+        want = chunk if limit is None else min(chunk, limit - number)
         try:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", RuntimeWarning)
                 meta, fids, geoms, values = pyogrio.raw.read(
-                    source, layer=name, where=where, skip_features=skip, max_features=want, return_fids=True)
-        except (DataLayerError, FieldError, GeometryError) as e:
-            if where:
-                raise InputError(f"{path}: --where {where!r} is not a clause GDAL accepts here ({readers._first_line(e)})") from None
-            raise InputError(f"{path}: layer {name!r} cannot be read ({readers._first_line(e)})") from None
-        except DataSourceError as e:
-            raise readers._unreadable(path, e) from None
+                    source, layer=name, where=where, skip_features=number, max_features=want, return_fids=True)
+        except (DataLayerError, DataSourceError, FieldError, GeometryError) as e:
+            raise readers.read_error(path, name, where, e) from None
         if len(fids) == 0:
             return
-        skip += len(fids)
         unclosed = any("closed ring" in str(w.message) for w in caught)
         columns = {f: values[j] for j, f in enumerate(str(x) for x in meta["fields"])}
         for k in range(len(fids)):
             number += 1
-            done += 1
             props = {f: readers._plain(v[k]) for f, v in columns.items()}
             raw_id = props.get(id_field) if id_field else int(fids[k])
             pid = folder_name(raw_id)

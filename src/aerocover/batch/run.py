@@ -34,9 +34,6 @@ from .task import Job, done_before, failed_row, plan_parcel
 COLUMNS = ("id", "number", "name", "status", "area_ha", "cells", "photos", "turns", "flight_min", "sorties", "items",
            "terrain_waypoints", "ground_m", "planner", "planner_status", "seconds", "error")
 
-#: The file that marks a folder as a batch's, with the options it was run with.
-BATCH_MANIFEST = ".aerocover-batch.json"
-
 
 @dataclass
 class BatchResult:
@@ -46,7 +43,6 @@ class BatchResult:
     outlines: dict = field(default_factory=dict)  # id -> the parcel's lon/lat outline, simplified, as WKB
     seconds: float = 0.0
     workers: int = 0
-    dashboard: str | None = None
 
     def count(self, status: str) -> int:
         return sum(1 for r in self.rows if r.get("status") == status)
@@ -162,7 +158,7 @@ def run_batch(
     finally:
         for f in list(waiting):
             f.cancel()
-        result = BatchResult([rows[k] for k in sorted(rows)], outlines, time.perf_counter() - t0, workers, _dashboard(client))
+        result = BatchResult([rows[k] for k in sorted(rows)], outlines, time.perf_counter() - t0, workers)
         counts["running"] = 0
         report()
     return result
@@ -175,7 +171,8 @@ def _outline(parcel: Parcel) -> bytes:
     return shapely.to_wkb(shapely.simplify(shapely.from_wkb(parcel.wkb), 1e-5, preserve_topology=True))
 
 
-def _dashboard(client) -> str | None:
+def dashboard_link(client) -> str | None:
+    """The Dask dashboard's address, where the cluster has one (bokeh installed)."""
     try:
         return client.dashboard_link if _has_dashboard() else None
     except Exception:  # noqa: BLE001 - a cluster without one
@@ -206,15 +203,14 @@ def write_tables(result: BatchResult, out: str | os.PathLike, extra: dict | None
     write_text_atomic(out / "batch.json", json.dumps(doc, indent=1, ensure_ascii=False) + "\n")
 
 
-def check_folder(out: str | os.PathLike, source: str, overwrite: bool = False) -> None:
-    """Refuse an ``--out`` that holds a single field's mission (not a batch) unless ``overwrite``; record the batch."""
+def check_folder(out: str | os.PathLike, overwrite: bool = False) -> None:
+    """Refuse an ``--out`` that holds a single field's mission (not a batch) unless ``overwrite``; make it."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise InputError(f"{out}: exists and is not a folder")
     if (out / ".aerocover.json").exists() and not overwrite:
         raise InputError(f"{out}: holds the mission of one field, not a batch; give another --out")
     out.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(out / BATCH_MANIFEST, json.dumps({"source": Path(source).name}, indent=1) + "\n")
 
 
 class BatchProgress:

@@ -15,7 +15,8 @@ import sys
 
 from ..errors import InputError
 from ..mission import OUTPUTS, parse_formats
-from . import add_verbosity
+from ..mission.pipeline import HOLES
+from . import Interrupted, add_verbosity
 from .plan import add_survey_arguments, add_terrain_arguments, positive_int, survey_options, terrain_options
 
 #: Exit code of a batch that finished with some parcels failed.
@@ -66,7 +67,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     lay.add_argument("--landing-fields", type=field_pair, metavar="LON_FIELD,LAT_FIELD",
                      help="attributes of each parcel's landing point (default landing_lon,landing_lat; else the take-off)")
     lay.add_argument("--crs", metavar="CRS", help="coordinate system of a layer that declares none")
-    lay.add_argument("--holes", choices=("avoid", "overfly"), default="avoid", help="the parcels' holes: avoid (default) or overfly")
+    lay.add_argument("--holes", choices=HOLES, default="avoid", help="the parcels' holes: avoid (default) or overfly")
     lay.add_argument("--repair", action="store_true", help="repair invalid boundaries with make_valid instead of failing them")
     add_survey_arguments(p)
     add_terrain_arguments(p)
@@ -81,7 +82,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..batch import BatchProgress, Job, check_folder, iter_parcels, make_client, options_sha, run_batch
+    from ..batch import BatchProgress, Job, check_folder, dashboard_link, iter_parcels, make_client, options_sha, run_batch
     from ..batch import save_overview, write_index, write_tables
 
     formats = parse_formats(args.format)
@@ -100,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
     first = next(iter_parcels(args.parcels, **dict(parcels_options, limit=1)), None)  # the layer and fields checked now
     if first is None:
         raise InputError(f"{args.parcels}: no parcel to plan" + (f" (--where {args.where!r} selects none)" if args.where else ""))
-    check_folder(args.out, args.parcels, overwrite=args.overwrite)
+    check_folder(args.out, overwrite=args.overwrite)
     job = Job(out=str(args.out), plan_kwargs=kwargs, formats=tuple(formats), timeout_s=timeout,
               options_sha=options_sha(kwargs, formats, args.dry_run), threads=args.threads, dry_run=args.dry_run,
               source=str(args.parcels))
@@ -113,13 +114,12 @@ def run(args: argparse.Namespace) -> int:
             logging.getLogger(name).setLevel(logging.ERROR)
     client = make_client(args.workers, args.scheduler)
     try:
-        link = dashboard(client)
+        link = dashboard_link(client)
         if link and not args.quiet:
             print(f"aerocover: Dask dashboard at {link}", file=sys.stderr)
         result = run_batch(iter_parcels(args.parcels, **parcels_options), job, client, progress=progress)
-    except BaseException as e:
-        if e.__class__.__name__ in ("KeyboardInterrupt", "Interrupted"):
-            e.detail = f"the parcels finished are kept whole in {args.out}; the same command resumes the batch"
+    except (KeyboardInterrupt, Interrupted) as e:
+        e.detail = f"the parcels finished are kept whole in {args.out}; the same command resumes the batch"
         raise
     finally:
         _close(client)
@@ -160,13 +160,6 @@ def dem_options(args: argparse.Namespace) -> dict:
     terrain["dem"] = str(dem.resolve())
     terrain["dem_sha256"] = h.hexdigest()
     return terrain
-
-
-def dashboard(client) -> str | None:
-    """The Dask dashboard's address, where the cluster has one."""
-    from ..batch.run import _dashboard
-
-    return _dashboard(client)
 
 
 def _count(args) -> int | None:

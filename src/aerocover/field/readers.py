@@ -26,6 +26,7 @@ import math
 import warnings
 import zipfile
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -252,9 +253,10 @@ def _gdal_path(path: Path) -> str:
     return str(path)
 
 
-def _read_gdal(path: Path, driver: str | None, layer: str | None, where: str | None, crs: str | None, all_layers: bool) -> Layer:
+def list_layers(path: Path, driver: str | None = None) -> tuple[str, list[tuple[str, str]]]:
+    """The path GDAL opens and the file's layers (name, geometry type); one line if GDAL cannot read it or it has none."""
     import pyogrio
-    from pyogrio.errors import DataLayerError, DataSourceError, FieldError, GeometryError
+    from pyogrio.errors import DataSourceError
 
     source = _gdal_path(path)
     if driver:
@@ -263,33 +265,55 @@ def _read_gdal(path: Path, driver: str | None, layer: str | None, where: str | N
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
             layers = [(str(n), str(t)) for n, t in pyogrio.list_layers(source)]
-            info = pyogrio.read_info(source, layer=layers[0][0]) if layers else {}
     except DataSourceError as e:
         raise _unreadable(path, e) from None
     if not layers:
         raise InputError(f"{path}: the file holds no layer")
+    return source, layers
+
+
+def check_layer(path: Path, names: list[str], layer: str) -> str:
+    """``layer``, if the file has it; else one line naming the layers it has."""
+    if layer not in names:
+        raise InputError(f"{path}: no layer {layer!r}; the layers are {', '.join(names)}")
+    return layer
+
+
+def read_error(path: Path, layer: str, where: str | None, e: Exception) -> InputError:
+    """The line for a layer GDAL cannot read: the ``where`` clause it refused, or the layer."""
+    from pyogrio.errors import DataSourceError
+
+    if isinstance(e, DataSourceError):
+        return _unreadable(path, e)
+    if where:
+        return InputError(f"{path}: --where {where!r} is not a clause GDAL accepts here ({_first_line(e)})")
+    return InputError(f"{path}: layer {layer!r} cannot be read ({_first_line(e)})")
+
+
+def _read_gdal(path: Path, driver: str | None, layer: str | None, where: str | None, crs: str | None, all_layers: bool) -> Layer:
+    import pyogrio
+    from pyogrio.errors import DataLayerError, DataSourceError, FieldError, GeometryError
+
+    source, layers = list_layers(path, driver)
+    try:
+        with warnings.catch_warnings():  # an unclosed ring: said once the features are read
+            warnings.simplefilter("ignore", RuntimeWarning)
+            info = pyogrio.read_info(source, layer=layers[0][0])
+    except DataSourceError as e:
+        raise _unreadable(path, e) from None
     fmt = DRIVER_FORMATS.get(info.get("driver", ""), str(info.get("driver", "")).lower())
     if fmt == "kml" and path.suffix.lower() == ".kmz":
         fmt = "kmz"
     names = [n for n, _ in layers]
-    if layer is not None:
-        if layer not in names:
-            raise InputError(f"{path}: no layer {layer!r}; the layers are {', '.join(names)}")
-        wanted = [layer]
-    else:
-        wanted = names
+    wanted = [check_layer(path, names, layer)] if layer is not None else names
     read: list[tuple[str, str, list[Feature], tuple[str, ...]]] = []
     for name in wanted:
         try:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", RuntimeWarning)
                 meta, fids, geoms, values = pyogrio.raw.read(source, layer=name, where=where, return_fids=True)
-        except (DataLayerError, FieldError, GeometryError) as e:
-            if where:
-                raise InputError(f"{path}: --where {where!r} is not a clause GDAL accepts here ({_first_line(e)})") from None
-            raise InputError(f"{path}: layer {name!r} cannot be read ({_first_line(e)})") from None
-        except DataSourceError as e:
-            raise _unreadable(path, e) from None
+        except (DataLayerError, DataSourceError, FieldError, GeometryError) as e:
+            raise read_error(path, name, where, e) from None
         fields = [str(f) for f in meta["fields"]]
         layer_crs = meta.get("crs") or crs
         features: list[Feature] = []
@@ -407,15 +431,13 @@ def _to_lonlat(features: list[Feature], crs_name: str | None, path: Path) -> tup
             )
         return features, "EPSG:4326"
     try:
-        source = pyproj.CRS.from_user_input(crs_name)
+        source, name, transformer, use = _to_wgs84(str(crs_name))
     except pyproj.exceptions.CRSError:
         raise InputError(f"{path}: its coordinate system {str(crs_name)[:60]!r} is not one pyproj knows") from None
-    name = _crs_label(source)
-    if source.equals(pyproj.CRS.from_epsg(4326), ignore_axis_order=True) or name == "OGC:CRS84":
+    if transformer is None:
         return features, name
     if source.is_geocentric:
         raise InputError(f"{path}: its coordinate system {name} is geocentric, not a map projection or lon/lat")
-    transformer = pyproj.Transformer.from_crs(source, 4326, always_xy=True)
 
     def lonlat(g):
         return shapely.transform(g, lambda xy: np.column_stack(transformer.transform(xy[:, 0], xy[:, 1])))
@@ -424,7 +446,6 @@ def _to_lonlat(features: list[Feature], crs_name: str | None, path: Path) -> tup
     xy = np.concatenate([shapely.get_coordinates(p) for f in out for p in f.polygons])
     if not np.isfinite(xy).all():
         raise InputError(f"{path}: its coordinates do not reproject from {name} to lon/lat (outside the system's area?)")
-    use = source.area_of_use
     if use is not None and not source.is_geographic:
         lon, lat = xy.mean(axis=0)
         margin = AREA_OF_USE_MARGIN_DEG
@@ -437,6 +458,17 @@ def _to_lonlat(features: list[Feature], crs_name: str | None, path: Path) -> tup
                 f" made for ({use.name}); is the file's coordinate system the right one?"
             )
     return out, name
+
+
+@lru_cache(maxsize=32)
+def _to_wgs84(crs_name: str):
+    """A layer's CRS, its name, the transformer to lon/lat (``None`` for lon/lat already) and its area of use:
+    made once per CRS, as a batch reads parcel after parcel in it."""
+    source = pyproj.CRS.from_user_input(crs_name)
+    name = _crs_label(source)
+    if source.equals(pyproj.CRS.from_epsg(4326), ignore_axis_order=True) or name == "OGC:CRS84":
+        return source, name, None, None
+    return source, name, pyproj.Transformer.from_crs(source, 4326, always_xy=True), source.area_of_use
 
 
 def _crs_label(crs: pyproj.CRS) -> str:
@@ -577,4 +609,7 @@ __all__ = [
     "read_features",
     "read_polygons",
     "read_raw",
+    "check_layer",
+    "list_layers",
+    "read_error",
 ]
