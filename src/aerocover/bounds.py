@@ -64,6 +64,9 @@ ORIENTATIONS_4 = (0, 6)
 
 #: Above this many cells the linear relaxation replaces the integer programme.
 LP_CELLS = 3000
+#: Above this many cells even the relaxation (tens of seconds for HiGHS on 90,000 cells) gives way to
+#: counting: a path of t turns is t + 1 segments, each within one line, so t >= ceil(n / longest line) - 1.
+LP_MAX_CELLS = 20000
 #: Seconds the line cover's integer programme may take by default. Every
 #: shared area up to 200 cells is solved in under 0.5 s but rect-12x12, whose
 #: dual bound after 2 s (16) is no better than the cycle-cover bound.
@@ -173,6 +176,10 @@ def _bound(grid: Grid, time_limit: float, ends: tuple[int, int] | None) -> tuple
     n = grid.n
     if n <= 1:
         return 0, True
+    if n > LP_MAX_CELLS:
+        line_of, _ = lines(grid)
+        longest = int(np.bincount(line_of.reshape(-1)[line_of.reshape(-1) >= 0]).max())
+        return max(math.ceil(n / longest) - 1, 0), False
     c, constraints, upper, n_lines = _programme(grid, ends)
     if n > LP_CELLS:
         return _lp_bound(c, constraints, upper), False
@@ -257,8 +264,11 @@ def _ends(ends) -> tuple[int, int] | None:
 CC_SIMPLEX_CELLS = 400
 CC_IP_CELLS = 160
 CC_IP_WORK = 1.0
-#: PDLP's iteration cap (deterministic; a time cap guards it as well).
+#: PDLP's iteration cap (deterministic; a time cap guards it as well), and its work in all: iterations times
+#: the programme's nonzeros, so that a grid near :data:`LP_MAX_CELLS` stops sooner (the bound is valid
+#: wherever PDLP stops).
 CC_ITERATIONS = 40000
+CC_WORK = 4.0e9
 #: PDLP's relative and absolute optimality tolerance.
 CC_TOLERANCE = 1e-4
 #: Seconds the cycle-cover programme may take inside :func:`turn_lower_bound`.
@@ -381,7 +391,7 @@ def _pdlp_duals(prog: CycleCoverProgramme, tolerance: float, time_limit: float) 
     crit = params.termination_criteria
     crit.simple_optimality_criteria.eps_optimal_relative = tolerance
     crit.simple_optimality_criteria.eps_optimal_absolute = tolerance
-    crit.iteration_limit = CC_ITERATIONS
+    crit.iteration_limit = int(max(200, min(CC_ITERATIONS, CC_WORK // max(prog.a.nnz, 1))))
     crit.time_sec_limit = time_limit
     params.num_threads = 2
     result = pdlp.primal_dual_hybrid_gradient(qp, params)
@@ -411,7 +421,7 @@ def _integer_cycle_bound(prog: CycleCoverProgramme, time_limit: float) -> float:
 
 @functools.lru_cache(maxsize=64)
 def _cycle_bound(grid: Grid, time_limit: float, ends: tuple[int, int] | None) -> int:
-    if grid.n <= 2:
+    if grid.n <= 2 or grid.n > LP_MAX_CELLS:  # beyond, PDLP takes minutes: the counting bound stands alone
         return 0
     prog = cycle_cover_programme(grid, ends)
     if grid.n <= CC_SIMPLEX_CELLS:

@@ -140,14 +140,24 @@ class FlightModel:
 FLIGHT_MODELS = {"arducopter": AutopilotModel, "point-mass": FlightModel}
 
 
+#: The fastest ArduPilot Copter flies a mission's legs (``WPNAV_SPEED`` at most 2000 cm/s) and accelerates
+#: along them (``WPNAV_ACCEL`` at most 500 cm/s^2).
+MAX_SPEED_M_S = 20.0
+MAX_ACCEL_M_S2 = 5.0
+
+
 def make_flight(name: str = "arducopter", speed: float = 5.0, accel: float | None = None):
     """A flight model by name, at ``speed`` m/s, with ``accel`` m/s^2 (default: the model's own)."""
     if name not in FLIGHT_MODELS:
         raise InputError(f"flight model must be one of {', '.join(FLIGHT_MODELS)}, not {name!r}")
     if not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
         raise InputError(f"--speed must be a positive number of m/s, not {speed!r}")
+    if speed > MAX_SPEED_M_S:
+        raise InputError(f"--speed {speed:g} m/s is more than the {MAX_SPEED_M_S:g} m/s ArduPilot flies a mission at (WPNAV_SPEED)")
     if accel is not None and not (isinstance(accel, (int, float)) and math.isfinite(accel) and accel > 0):
         raise InputError(f"--accel must be a positive number of m/s2, not {accel!r}")
+    if accel is not None and accel > MAX_ACCEL_M_S2:
+        raise InputError(f"--accel {accel:g} m/s2 is more than the {MAX_ACCEL_M_S2:g} m/s2 ArduPilot accelerates at in a mission (WPNAV_ACCEL)")
     kw = {"speed": float(speed)}
     if accel is not None:
         kw["accel"] = float(accel)

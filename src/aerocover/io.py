@@ -8,6 +8,7 @@ files: all of them appear, or none.
 
 from __future__ import annotations
 
+import glob
 import os
 import shutil
 import tempfile
@@ -76,6 +77,36 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> None:
     write_bytes_atomic(path, text.encode("utf-8"))
 
 
+STAGE_MARK = ".aerocover-stage"
+"""In a staging folder: the process id of the run that stages there."""
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True  # another user's process: alive
+    return True
+
+
+def _remove_dead_stages(parent: Path, stem: str) -> None:
+    """Remove the staging folders of ``stem`` left by runs that were killed (their process is gone).
+
+    A folder is removed only if it holds aerocover's mark with the id of a
+    process that no longer runs; a user's folder of a like name has no mark.
+    """
+    for stage in parent.glob(f".{glob.escape(stem)}.*.part"):
+        mark = stage / STAGE_MARK
+        try:
+            pid = int(mark.read_text().strip())
+        except (OSError, ValueError):
+            continue
+        if stage.is_dir() and not stage.is_symlink() and not _alive(pid):
+            shutil.rmtree(stage, ignore_errors=True)
+
+
 class AtomicDir:
     """Stage files in a hidden sibling folder; on success move them into ``target``.
 
@@ -97,7 +128,11 @@ class AtomicDir:
         try:
             parent = self.target.resolve().parent
             parent.mkdir(parents=True, exist_ok=True)
-            self.stage = Path(tempfile.mkdtemp(prefix=f".{self.target.name}.", suffix=".part", dir=parent))
+            # a name the file system takes as it takes the target's (at most 255 bytes): the target's, shortened
+            stem = self.target.name.encode()[:200].decode("utf-8", "ignore")
+            _remove_dead_stages(parent, stem)
+            self.stage = Path(tempfile.mkdtemp(prefix=f".{stem}.", suffix=".part", dir=parent))
+            (self.stage / STAGE_MARK).write_text(f"{os.getpid()}\n")
         except OSError as e:
             raise cannot_write(self.target, e) from None
         return self.stage
@@ -107,8 +142,9 @@ class AtomicDir:
         try:
             if exc_type is None:
                 if self.guard is not None:
-                    self.guard(self.stage, [str(p.relative_to(self.stage)) for p in sorted(self.stage.rglob("*")) if not p.is_dir()])
-                items = sorted(self.stage.rglob("*"))  # what the guard added too, a dot-file first
+                    self.guard(self.stage, [str(p.relative_to(self.stage)) for p in sorted(self.stage.rglob("*"))
+                                            if not p.is_dir() and p != self.stage / STAGE_MARK])
+                items = [p for p in sorted(self.stage.rglob("*")) if p.name != STAGE_MARK or p.parent != self.stage]
                 try:
                     self.target.mkdir(parents=True, exist_ok=True)
                     if not os.access(self.target, os.W_OK):
@@ -125,6 +161,9 @@ class AtomicDir:
                     raise cannot_write(self.target, e) from None
         finally:
             shutil.rmtree(self.stage, ignore_errors=True)
+        if exc_type is not None and issubclass(exc_type, OutputError) and str(self.stage) in str(exc):
+            # the staging folder is none of the user's business: the line names the folder asked for
+            raise OutputError(str(exc).replace(str(self.stage), str(self.target))) from None
         if exc_type is not None and issubclass(exc_type, OSError) and not issubclass(exc_type, OutputError):
             raise cannot_write(self.target, exc) from None
 
@@ -146,6 +185,25 @@ def same_file(a: str | os.PathLike, b: str | os.PathLike) -> bool:
         return os.path.samefile(a, b)
     except OSError:
         return False
+
+
+def check_path(path: str | os.PathLike, flag: str = "--out") -> None:
+    """Refuse (:class:`InputError`) a path the file system cannot hold: empty, a name over 255 bytes, over 4096 in all."""
+    from .errors import InputError
+
+    text = os.fspath(path)
+    if not text.strip():
+        raise InputError(f"{flag} is empty: give a folder")
+    if len(os.fsencode(text)) > 4096:
+        raise InputError(f"{flag}: the path is {len(os.fsencode(text))} bytes long, more than the 4096 a file system takes")
+    for part in Path(text).parts:
+        if len(os.fsencode(part)) > 255:
+            raise InputError(f"{flag}: the name {part[:40]}... is {len(os.fsencode(part))} bytes long, more than the 255 a"
+                             " file system takes")
+    try:
+        Path(text).exists()
+    except OSError as e:
+        raise InputError(f"{flag} {text}: {e.strerror or e.__class__.__name__}") from None
 
 
 def refuse_inputs(inputs: Iterable[str | os.PathLike], outputs: Iterable[str | os.PathLike], flag: str = "--out") -> None:
@@ -267,6 +325,7 @@ class OutputFolder:
         """
         from .errors import InputError
 
+        check_path(self.out, "--out")
         if not self.out.exists():
             refuse_inputs(self.inputs, [self.out / n for n in names])
             return
@@ -357,3 +416,69 @@ class OutputFolder:
                     parent.rmdir()
                     parent = parent.parent
         self._write_manifest(dict(sorted(now.items())))
+
+
+#: The lock file of an output folder: one run at a time writes there.
+LOCK = ".aerocover.lock"
+
+
+class FolderLock:
+    """One aerocover run at a time in an output folder: an advisory lock (``fcntl.flock``) on its lock file.
+
+    A second run refuses at once (:class:`~aerocover.errors.InputError`,
+    exit code 2). The lock goes with its process: a run killed by SIGKILL
+    holds none, and the next run takes it. On release the lock file is
+    removed, and the folder too if this run made it and left it empty.
+
+    >>> with FolderLock("out"):                 # doctest: +SKIP
+    ...     ...  # plan and write into out/
+    """
+
+    def __init__(self, out: str | os.PathLike):
+        self.out = Path(out)
+        self.fd: int | None = None
+        self.made = False
+
+    def __enter__(self) -> "FolderLock":
+        import fcntl
+
+        from .errors import InputError
+
+        check_path(self.out, "--out")
+        if self.out.exists() and not self.out.is_dir():
+            raise InputError(f"{self.out}: exists and is not a folder")
+        try:
+            if not self.out.exists():
+                self.out.mkdir(parents=True)
+                self.made = True
+            self.fd = os.open(self.out / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as e:
+            self._tidy()
+            raise cannot_write(self.out, e) from None
+        try:
+            fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(self.fd)
+            self.fd = None
+            raise InputError(f"another aerocover run is writing to {self.out}; wait for it to end, or choose another --out") from None
+        return self
+
+    def __exit__(self, *exc) -> None:
+        import fcntl
+
+        if self.fd is not None:
+            try:
+                os.unlink(self.out / LOCK)
+            except OSError:
+                pass
+            fcntl.flock(self.fd, fcntl.LOCK_UN)
+            os.close(self.fd)
+            self.fd = None
+        self._tidy()
+
+    def _tidy(self) -> None:
+        if self.made:
+            try:
+                self.out.rmdir()  # only if empty: nothing was written
+            except OSError:
+                pass

@@ -328,20 +328,36 @@ def parse_instance(data: Any, name: str = "instance") -> Instance:
 
 def read_instance(path: str | os.PathLike) -> Instance:
     """Read an instance file; :class:`InputError` with the reason if it is not one."""
+    import stat
+
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        st = path.stat()
     except FileNotFoundError:
         raise InputError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: is a directory, not an instance file") from None
+    except OSError as e:
+        raise InputError(f"{path}: cannot be read ({e.strerror or e.__class__.__name__})") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise InputError(f"{path}: is a directory, not an instance file")
+    if not stat.S_ISREG(st.st_mode):
+        raise InputError(f"{path}: is not a regular file (a device or a pipe), not an instance file")
+    if st.st_size > MAX_INSTANCE_BYTES:
+        raise InputError(f"{path}: {st.st_size / 1e6:.0f} MB is too large for a grid instance file (at most {MAX_INSTANCE_BYTES // 10**6} MB)")
+    try:
+        text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as e:
         raise InputError(f"{path}: cannot be read ({e.__class__.__name__})") from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError as e:
         raise InputError(f"{path}: not JSON (line {e.lineno}, column {e.colno}: {e.msg})") from None
+    except RecursionError:
+        raise InputError(f"{path}: not an instance file: its JSON is nested too deeply to read") from None
     return parse_instance(data, name=path.stem)
+
+
+#: The largest instance file read: a 300 x 300 grid with its reference path is about 2 MB.
+MAX_INSTANCE_BYTES = 64 * 10**6
 
 
 def write_instance(instance: Instance, path: str | os.PathLike) -> None:

@@ -97,7 +97,8 @@ def iter_parcels(
 ) -> Iterator[Parcel]:
     """The parcels of a layer, in order, ``chunk`` rows at a time.
 
-    The id is ``id_field``'s value, else the layer's feature id; ids that
+    The id is ``id_field``'s value (``parcel-N`` where it is NULL or empty),
+    else the layer's feature id; ids that
     repeat, or that would name a folder ``reserved`` for other files (the
     batch's own, told apart without regard to case), get the parcel's
     number after them. Take-off and landing come from
@@ -141,6 +142,8 @@ def iter_parcels(
             number += 1
             props = {f: readers._plain(v[k]) for f, v in columns.items()}
             raw_id = props.get(id_field) if id_field else int(fids[k])
+            if raw_id is None or (isinstance(raw_id, float) and raw_id != raw_id) or not str(raw_id).strip():
+                raw_id = f"parcel-{number}"  # no id in the layer (NULL, empty): the parcel's number names its folder
             pid = folder_name(raw_id)
             if pid in seen or pid.lower() in taken:
                 pid = f"{pid}-{number}"

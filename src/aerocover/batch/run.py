@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Callable, Iterable
 
 from ..errors import InputError
-from ..io import BATCH_MANIFEST, MANIFEST, AtomicDir, OutputFolder, write_text_atomic
+from ..io import BATCH_MANIFEST, MANIFEST, AtomicDir, OutputFolder, check_path, write_text_atomic
 from ..mission.pipeline import OUTPUTS
 from .parcels import Parcel
 from .task import RECORD, Job, done_before, failed_row, plan_parcel
@@ -36,7 +36,11 @@ REPORTS = ("batch.csv", "batch.json", "overview.png", "index.html")
 
 #: Columns of ``batch.csv``, in order.
 COLUMNS = ("id", "number", "name", "status", "area_ha", "cells", "photos", "turns", "flight_min", "sorties", "items",
-           "terrain_waypoints", "ground_m", "planner", "planner_status", "seconds", "error")
+           "terrain_waypoints", "ground_m", "planner", "planner_status", "seconds", "tries", "error", "note")
+
+#: How many times a parcel is planned before it is reported failed, where its planning process was killed
+#: (by the kernel's out-of-memory killer, say): once more, on any worker.
+TRIES = 2
 
 
 @dataclass
@@ -70,14 +74,21 @@ def make_client(workers: int | None = None, scheduler: str | None = None):
     if scheduler:
         try:
             return Client(scheduler, timeout="20s")
-        except OSError as e:
-            raise InputError(f"--scheduler {scheduler}: no Dask scheduler answers there ({e})") from None
+        except (OSError, TimeoutError) as e:
+            raise InputError(f"--scheduler {scheduler}: no Dask scheduler answers there ({_first(e)})") from None
+        except Exception as e:  # noqa: BLE001 - an address Dask cannot parse: ValueError, TypeError, ...
+            raise InputError(f"--scheduler {scheduler}: not a scheduler address such as tcp://HOST:8786 ({_first(e)})") from None
     n = workers or os.cpu_count() or 1
     # workers that may start processes of their own: each parcel is planned in one, killed at its deadline
     with dask.config.set({"distributed.worker.daemon": False, "distributed.admin.tick.limit": "30s"}):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, silence_logs=logging.ERROR,
                                dashboard_address=":0")
     return Client(cluster)
+
+
+def _first(e: Exception) -> str:
+    text = str(e).splitlines()[0] if str(e) else e.__class__.__name__
+    return text
 
 
 def _has_dashboard() -> bool:
@@ -121,6 +132,12 @@ def run_batch(
         if progress is not None:
             progress(dict(counts, elapsed=time.perf_counter() - t0, exhausted=exhausted))
 
+    def submit(parcel: Parcel, tries: int) -> None:
+        key = f"parcel-{parcel.number}-{parcel.id}-{job.options_sha[:8]}-{tries}"
+        future = client.submit(plan_parcel, parcel, job, key=key, pure=False, retries=0)
+        waiting[future] = (parcel, tries)
+        pending.add(future)
+
     def take(row: dict, number: int):
         rows[number] = row
         counts["failed" if row.get("status") == "failed" else "done"] += 1
@@ -142,10 +159,7 @@ def run_batch(
                     take(dict(earlier, resumed=True), parcel.number)
                     counts["resumed"] += 1
                 else:
-                    future = client.submit(plan_parcel, parcel, job, key=f"parcel-{parcel.number}-{parcel.id}-{job.options_sha[:8]}",
-                                           pure=False, retries=0)
-                    waiting[future] = parcel
-                    pending.add(future)
+                    submit(parcel, 1)
             counts["running"] = len(waiting)
             report()
             if not waiting:
@@ -153,11 +167,15 @@ def run_batch(
                     break
                 continue
             future = next(pending)
-            parcel = waiting.pop(future)
+            parcel, tries = waiting.pop(future)
             try:
                 row = future.result()
             except Exception as e:  # noqa: BLE001 - a task Dask gave up on (its workers died again and again)
                 row = failed_row(parcel, f"{e.__class__.__name__}: {str(e).splitlines()[0] if str(e) else ''}".rstrip(": "))
+            if row.pop("died", False) and tries < TRIES:
+                submit(parcel, tries + 1)  # its process was killed: once more, on whichever worker is free
+                continue
+            row["tries"] = tries
             take(row, parcel.number)
     finally:
         for f in list(waiting):
@@ -215,6 +233,7 @@ def batch_folder(out: str | os.PathLike, inputs: Iterable[str | os.PathLike] = (
 def check_folder(out: str | os.PathLike, overwrite: bool = False, inputs: Iterable[str | os.PathLike] = ()) -> None:
     """Refuse an ``--out`` that holds a single field's mission (not a batch) unless ``overwrite``, report files
     aerocover did not write, or an input where a parcel's or the batch's file would go; make it."""
+    check_path(out, "--out")
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise InputError(f"{out}: exists and is not a folder")

@@ -44,14 +44,60 @@ def record_path(job: Job, pid: str) -> Path:
 
 
 def done_before(job: Job, parcel) -> dict | None:
-    """The row of a parcel planned by an earlier run from the same boundary, points and options, else ``None``."""
+    """The row of a parcel planned by an earlier run from the same boundary, points and options, with every file
+    it wrote still there as written; else ``None``."""
     try:
         rec = json.loads(record_path(job, parcel.id).read_text())
     except (OSError, ValueError):
         return None
-    if rec.get("input_sha") != parcel.input_sha() or rec.get("options_sha") != job.options_sha:
+    if not isinstance(rec, dict) or rec.get("input_sha") != parcel.input_sha() or rec.get("options_sha") != job.options_sha:
+        return None
+    if folder_faults(Path(job.out) / parcel.id):
         return None
     return rec.get("row")
+
+
+def folder_faults(folder: Path) -> list[str]:
+    """What is wrong with a parcel's folder against its record of the files written (``.aerocover.json``):
+    each file missing or changed since, in words; an empty list where all is whole."""
+    from ..io import MANIFEST, file_sha256
+
+    try:
+        files = json.loads((folder / MANIFEST).read_text()).get("files")
+    except (OSError, ValueError, AttributeError):
+        return ["no record of the files written"]
+    if not isinstance(files, dict) or not files:
+        return ["no record of the files written"]
+    faults = []
+    for rel, sha in sorted(files.items()):
+        path = folder / rel
+        if not path.is_file():
+            faults.append(f"{rel} missing")
+        elif file_sha256(path) not in ([sha] if isinstance(sha, str) else list(sha)):
+            faults.append(f"{rel} changed")
+    return faults
+
+
+def set_aside(folder: Path) -> list[str]:
+    """Keep what a user changed in a parcel's folder before it is planned again: each file changed since it was
+    written is renamed ``NAME.changed`` (``NAME.changed-2``, ...), never replaced; what is missing is planned anew."""
+    from ..io import MANIFEST, file_sha256
+
+    try:
+        files = json.loads((folder / MANIFEST).read_text()).get("files") or {}
+    except (OSError, ValueError, AttributeError):
+        return []
+    kept = []
+    for rel, sha in sorted(files.items()):
+        path = folder / rel
+        if path.is_file() and file_sha256(path) not in ([sha] if isinstance(sha, str) else list(sha)):
+            target, k = path.with_name(path.name + ".changed"), 1
+            while target.exists():
+                k += 1
+                target = path.with_name(f"{path.name}.changed-{k}")
+            os.replace(path, target)
+            kept.append(str(target.relative_to(folder)))
+    return kept
 
 
 def failed_row(parcel, error: str, seconds: float = 0.0) -> dict:
@@ -60,7 +106,12 @@ def failed_row(parcel, error: str, seconds: float = 0.0) -> dict:
 
 
 def plan_parcel(parcel, job: Job) -> dict:
-    """Plan one parcel and write its folder; the row of ``batch.csv`` (status ``planned`` or ``failed``)."""
+    """Plan one parcel and write its folder; the row of ``batch.csv`` (status ``planned`` or ``failed``).
+
+    A planning process killed by a signal (the kernel's out-of-memory
+    killer, say) gives a failed row marked ``died``, which the batch tries
+    again (:func:`~aerocover.batch.run.run_batch`).
+    """
     t0 = time.perf_counter()
     if parcel.error:
         return failed_row(parcel, parcel.error)
@@ -77,7 +128,9 @@ def plan_parcel(parcel, job: Job) -> dict:
                 status, value = receive.recv()
             except EOFError:
                 child.join(5)
-                return failed_row(parcel, f"the planning process died (exit code {child.exitcode})", time.perf_counter() - t0)
+                row = failed_row(parcel, f"the planning process died (exit code {child.exitcode})", time.perf_counter() - t0)
+                row["died"] = True
+                return row
         else:
             child.kill()
             return failed_row(parcel, f"stopped after {job.timeout_s:g} s, past its time limit and margin", time.perf_counter() - t0)
@@ -167,7 +220,11 @@ def _plan_and_write(parcel, job: Job, t0: float) -> dict:
     kwargs = {k: v for k, v in job.plan_kwargs.items() if k not in ("repair", "exclude", "dem_sha256")}
     plan = plan_field(field, takeoff=parcel.takeoff, landing=parcel.landing, **kwargs)
     folder = Path(job.out) / parcel.id
+    faults = folder_faults(folder) if (folder / RECORD).is_file() else []
+    kept = set_aside(folder) if folder.is_dir() else []
     row = _row(parcel, plan.summary(), time.perf_counter() - t0)
+    if faults:
+        row["note"] = "planned again: " + ", ".join(faults) + (f" (kept as {', '.join(kept)})" if kept else "")
     record = json.dumps({"input_sha": parcel.input_sha(), "options_sha": job.options_sha, "row": row}, indent=1) + "\n"
     write_outputs(plan, folder, list(job.formats), overwrite=True, inputs=job.inputs, extra={RECORD: record})
     return row

@@ -19,9 +19,14 @@ import sys
 import threading
 from contextlib import contextmanager
 
-from ..errors import AerocoverError, InputError, NoPathError
-from ..stopping import reset as allow_searches
-from ..stopping import stop_all, wait_all
+import time
+
+#: When the command started: what a command's "in all" times count from.
+STARTED = time.perf_counter()
+
+from ..errors import AerocoverError, InputError, NoPathError  # noqa: E402
+from ..stopping import reset as allow_searches  # noqa: E402
+from ..stopping import stop_all, wait_all  # noqa: E402
 
 #: Subcommand modules, in the order ``aerocover --help`` lists them.
 COMMANDS = ["solve", "cameras", "plan", "batch"]
@@ -102,14 +107,29 @@ def add_verbosity(parser: argparse.ArgumentParser) -> None:
 
 
 def _setup_logging(args: argparse.Namespace) -> None:
+    """aerocover's own log on stderr (``-v``: each stage and its time, ``-vv``: more), and Python's warnings of
+    the libraries (numpy, shapely on a bad input) only with ``-v``: an error is one line, a warning in the summary."""
     level = logging.WARNING
+    verbose = getattr(args, "verbose", 0)
     if getattr(args, "quiet", False):
         level = logging.ERROR
-    elif getattr(args, "verbose", 0) >= 2:
+    elif verbose >= 2:
         level = logging.DEBUG
-    elif getattr(args, "verbose", 0) == 1:
+    elif verbose == 1:
         level = logging.INFO
-    logging.basicConfig(level=level, format="aerocover: %(message)s", stream=sys.stderr)
+    log = logging.getLogger("aerocover")
+    if not any(getattr(h, "_aerocover", False) for h in log.handlers):
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("aerocover: %(message)s"))
+        handler._aerocover = True
+        log.addHandler(handler)
+        log.propagate = False
+    log.setLevel(level)
+    logging.captureWarnings(True)
+    py = logging.getLogger("py.warnings")
+    py.setLevel(logging.WARNING if verbose else logging.CRITICAL)
+    if verbose and not py.handlers:
+        py.addHandler(logging.StreamHandler(sys.stderr))
 
 
 class Interrupted(BaseException):

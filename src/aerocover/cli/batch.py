@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
+from ..io import FolderLock, check_path
 from ..mission import OUTPUTS, parse_formats
 from ..mission.pipeline import HOLES
 from . import Interrupted, add_verbosity
@@ -87,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
     from ..batch.run import reserved_names, write_reports
 
     formats = parse_formats(args.format)
+    check_path(args.out, "--out")
     if args.time_limit is not None and not args.time_limit > 0:
         raise InputError("--time-limit must be positive seconds")
     if args.parcel_timeout is not None and not args.parcel_timeout > 0:
@@ -103,31 +105,32 @@ def run(args: argparse.Namespace) -> int:
     if first is None:
         raise InputError(f"{args.parcels}: no parcel to plan" + (f" (--where {args.where!r} selects none)" if args.where else ""))
     inputs = [str(Path(p).resolve()) for p in (args.parcels, args.dem) if p]
-    check_folder(args.out, overwrite=args.overwrite, inputs=inputs)
-    parcels_options["reserved"] = reserved_names(args.out, inputs)
-    job = Job(out=str(args.out), plan_kwargs=kwargs, formats=tuple(formats), timeout_s=timeout,
-              options_sha=options_sha(kwargs, formats, args.dry_run), threads=args.threads, dry_run=args.dry_run,
-              source=str(args.parcels), inputs=tuple(inputs))
-    show = args.progress == "always" or (args.progress == "auto" and sys.stderr.isatty() and not args.quiet)
-    progress = BatchProgress(total=_count(args)) if show else None
-    if getattr(args, "verbose", 0) < 2:  # Dask's own INFO lines are not the user's business
-        import distributed  # noqa: F401 - it sets its loggers' levels when imported
+    with FolderLock(args.out):  # one batch at a time writes to a folder
+        check_folder(args.out, overwrite=args.overwrite, inputs=inputs)
+        parcels_options["reserved"] = reserved_names(args.out, inputs)
+        job = Job(out=str(args.out), plan_kwargs=kwargs, formats=tuple(formats), timeout_s=timeout,
+                  options_sha=options_sha(kwargs, formats, args.dry_run), threads=args.threads, dry_run=args.dry_run,
+                  source=str(args.parcels), inputs=tuple(inputs))
+        show = args.progress == "always" or (args.progress == "auto" and sys.stderr.isatty() and not args.quiet)
+        progress = BatchProgress(total=_count(args)) if show else None
+        if getattr(args, "verbose", 0) < 2:  # Dask's own INFO lines are not the user's business
+            import distributed  # noqa: F401 - it sets its loggers' levels when imported
 
-        for name in ("distributed", "bokeh", "tornado"):
-            logging.getLogger(name).setLevel(logging.ERROR)
-    client = make_client(args.workers, args.scheduler)
-    try:
-        link = dashboard_link(client)
-        if link and not args.quiet:
-            print(f"aerocover: Dask dashboard at {link}", file=sys.stderr)
-        result = run_batch(iter_parcels(args.parcels, **parcels_options), job, client, progress=progress)
-    except (KeyboardInterrupt, Interrupted) as e:
-        e.detail = f"the parcels finished are kept whole in {args.out}; the same command resumes the batch"
-        raise
-    finally:
-        _close(client)
-    write_reports(result, args.out, {"source": str(args.parcels), "dry_run": args.dry_run},
-                  title=f"aerocover batch: {args.parcels}", dry_run=args.dry_run, inputs=inputs)
+            for name in ("distributed", "bokeh", "tornado"):
+                logging.getLogger(name).setLevel(logging.ERROR)
+        client = make_client(args.workers, args.scheduler)
+        try:
+            link = dashboard_link(client)
+            if link and not args.quiet:
+                print(f"aerocover: Dask dashboard at {link}", file=sys.stderr)
+            result = run_batch(iter_parcels(args.parcels, **parcels_options), job, client, progress=progress)
+        except (KeyboardInterrupt, Interrupted) as e:
+            e.detail = f"the parcels finished are kept whole in {args.out}; the same command resumes the batch"
+            raise
+        finally:
+            _close(client)
+        write_reports(result, args.out, {"source": str(args.parcels), "dry_run": args.dry_run},
+                      title=f"aerocover batch: {args.parcels}", dry_run=args.dry_run, inputs=inputs)
     if not args.quiet:
         planned = result.count("gridded" if args.dry_run else "planned")
         minutes = sum(r.get("flight_min") or 0 for r in result.rows)

@@ -19,7 +19,7 @@ from pathlib import Path
 from ..cost import FLIGHT_MODELS
 from ..errors import InputError
 from ..field import read_field
-from ..io import MANIFEST, OutputFolder, refuse_inputs
+from ..io import MANIFEST, FolderLock, OutputFolder, check_path, refuse_inputs
 from ..mission import OUTPUTS, parse_formats, plan_field, summary_text, write_outputs
 from ..mission.model import TRIGGERS
 from ..mission.pipeline import (CELL_RULES, ENDURANCE_MIN, HEADINGS, HOLES, MAX_CELLS, MAX_ITEMS, MIN_VIEWS, PATTERNS,
@@ -277,18 +277,20 @@ def run(args: argparse.Namespace) -> int:
     progress = Progress(args.time_limit) if show else None
     terrain = terrain_options(args)
     # the field read, and the output folder checked, before any planning
+    check_path(args.out, "--out")
     args.inputs = input_files(args)
     fleet = wants_fleet(args)
     names = [OUTPUTS[k] for k in formats if not fleet or k in ("png", "summary")]
     refuse_inputs(args.inputs, [Path(args.out) / n for n in [*names, MANIFEST]])
     args.field = read_field(args.field, exclude=args.exclude, repair=args.repair,
                             layer=args.layer, feature=args.feature, where=args.where, crs=args.crs)
-    OutputFolder(args.out, field_identity(args.field), overwrite=args.overwrite, inputs=args.inputs).check(names)
-    if fleet:
-        return run_fleet_plan(args, formats, progress, terrain)
-    kwargs = survey_options(args, progress)
-    plan = with_progress(progress, plan_field, args.field, takeoff=args.takeoff, landing=args.landing, **kwargs, **terrain)
-    write_outputs(plan, args.out, formats, geofence=args.geofence, overwrite=args.overwrite, inputs=args.inputs)
+    with FolderLock(args.out):  # one run at a time writes to a folder
+        OutputFolder(args.out, field_identity(args.field), overwrite=args.overwrite, inputs=args.inputs).check(names)
+        if fleet:
+            return run_fleet_plan(args, formats, progress, terrain)
+        kwargs = survey_options(args, progress)
+        plan = with_progress(progress, plan_field, args.field, takeoff=args.takeoff, landing=args.landing, **kwargs, **terrain)
+        write_outputs(plan, args.out, formats, geofence=args.geofence, overwrite=args.overwrite, inputs=args.inputs)
     if args.json:
         json.dump(plan.summary(), sys.stdout, indent=1)
         sys.stdout.write("\n")

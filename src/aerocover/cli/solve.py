@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
 
 from ..cost import FLIGHT_MODELS, OBJECTIVES, CostModel, make_flight
@@ -12,7 +13,7 @@ from ..errors import InputError
 from ..io import check_own_png
 from ..planners import Result, Stop, available, solve
 from ..problem import read_instance
-from . import add_verbosity
+from . import STARTED, add_verbosity
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -65,7 +66,7 @@ def result_json(instance_name: str, result: Result) -> dict:
     }
 
 
-def summary_text(instance_name: str, result: Result) -> str:
+def summary_text(instance_name: str, result: Result, wall: float | None = None) -> str:
     c = result.cost
     angles = ", ".join(f"{v} x {k}" for k, v in c.turns_by_angle.items())
     lines = [
@@ -75,7 +76,7 @@ def summary_text(instance_name: str, result: Result) -> str:
         f"  length         {c.length:.2f} cells ({c.length_m:.0f} m)",
         f"  flight time    {c.flight_time_s:.1f} s",
         f"  objective      {c.objective} = {c.value:.3f}" + (f" (proven bound {result.bound:.3f})" if result.bound is not None else ""),
-        f"  runtime        {result.runtime:.2f} s",
+        f"  runtime        {result.runtime:.2f} s planning" + (f", {wall:.2f} s in all (reading, compiling, checking)" if wall else ""),
     ]
     if result.message:
         lines.append(f"  note           {result.message}")
@@ -116,8 +117,8 @@ def run(args: argparse.Namespace) -> int:
         if args.convergence_plot:
             plot.save_convergence_plot(result, args.convergence_plot)
     if args.json:
-        json.dump(result_json(inst.name, result), sys.stdout)
+        json.dump(dict(result_json(inst.name, result), wall_s=time.perf_counter() - STARTED), sys.stdout)
         sys.stdout.write("\n")
     else:
-        print(summary_text(inst.name, result))
+        print(summary_text(inst.name, result, time.perf_counter() - STARTED))
     return 0

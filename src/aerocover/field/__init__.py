@@ -29,6 +29,33 @@ from .validate import MAX_EXTENT_M, check_coordinates, check_valid, polygonal
 #: The least area a field may enclose, square metres: less is a line or a point drawn as a polygon.
 MIN_AREA_M2 = 1.0
 
+#: A boundary of more vertices than this is simplified (its holes too), within :data:`SIMPLIFY_TOLERANCES_M`.
+MAX_VERTICES = 2000
+
+#: The tolerances tried in turn, metres: far below a photo's footprint (tens of metres), so that no photo
+#: changes, but a boundary digitised every few centimetres no longer costs minutes to grid and fly round.
+SIMPLIFY_TOLERANCES_M = (0.05, 0.1, 0.25, 0.5, 1.0)
+
+
+def simplify(utm) -> tuple[object, str | None]:
+    """A boundary in metres with at most :data:`MAX_VERTICES` vertices, and what was done, in words.
+
+    Simplified (Douglas-Peucker, topology kept) at the least tolerance of
+    :data:`SIMPLIFY_TOLERANCES_M` that brings it within the limit, or the
+    largest; a boundary within the limit is returned as it is.
+    """
+    n = int(shapely.get_num_coordinates(utm))
+    if n <= MAX_VERTICES:
+        return utm, None
+    for tol in SIMPLIFY_TOLERANCES_M:
+        out = shapely.orient_polygons(shapely.simplify(utm, tol, preserve_topology=True))
+        m = int(shapely.get_num_coordinates(out))
+        if m <= MAX_VERTICES or tol == SIMPLIFY_TOLERANCES_M[-1]:
+            if not out.is_valid or out.is_empty:
+                return utm, None
+            return out, f"simplified the boundary from {n} to {m} vertices, within {tol:g} m"
+    return utm, None  # pragma: no cover
+
 
 @dataclass(frozen=True, eq=False)
 class Field:
@@ -143,6 +170,10 @@ def from_geometry(
         utm = fixed
         geom = proj.to_lonlat(utm)
     utm = shapely.orient_polygons(utm)
+    utm, simplified = simplify(utm)
+    if simplified:
+        geom = proj.to_lonlat(utm)
+        notes = (*notes, simplified)
     if utm.area < MIN_AREA_M2:
         raise InputError(f"{where}: the boundary encloses no area ({utm.area:.2g} m2): a line or a point, not a field")
     return Field(

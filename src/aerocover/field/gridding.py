@@ -40,6 +40,10 @@ from ..grid import Grid
 from .completion import complete, lattice_reach
 from .projection import UTMProjection
 
+class EmptyGridError(InputError):
+    """A lattice with no cell that may photograph the field (:func:`grid_field`)."""
+
+
 #: A cell must share at least this fraction of its area with the field (touching is not overlapping).
 MIN_OVERLAP = 1e-6
 
@@ -315,7 +319,8 @@ def grid_field(
     hit, o, done, _ = best
     n = int(hit.sum())
     if n == 0:
-        raise InputError("no photo cell overlaps the field")
+        raise EmptyGridError("no photo can see the field: every place one could be taken from lies in a hole or a"
+                             " no-fly zone, or within 1 m of one")
     if max_cells is not None and n > max_cells:
         raise InputError(f"the grid would need {n} cells, more than --max-cells {max_cells}; fly higher or use a coarser GSD")
     rows = np.flatnonzero(hit.any(axis=1))
@@ -480,18 +485,26 @@ def search_grid(
     completed until every part of the field is seen ``min_views`` times:
     the search weighs each grid's flight with the cells its edges need.
     """
-    seen: dict[tuple[float, float], tuple[float, int, FieldGrid]] = {}
+    seen: dict[tuple[float, float], tuple[float, int, FieldGrid] | None] = {}
+    empty: list[EmptyGridError] = []
 
     def trial(angle: float, phase: tuple[float, float]):
         key = (round(angle % 180.0, 4), phase)
         if key not in seen:
-            g = grid_field(polygon_m, cell_size, angle % 180.0, connectivity=connectivity, projection=projection,
-                           max_cells=None, phase=phase, footprint=footprint, min_views=min_views, no_fly=no_fly,
-                           shares=False)
-            seen[key] = (lawnmower_time(g, flight, takeoff_xy, landing_xy), g.n, g)
+            try:
+                g = grid_field(polygon_m, cell_size, angle % 180.0, connectivity=connectivity, projection=projection,
+                               max_cells=None, phase=phase, footprint=footprint, min_views=min_views, no_fly=no_fly,
+                               shares=False)
+            except EmptyGridError as e:  # this lattice has no cell that may see the field: another may
+                empty.append(e)
+                seen[key] = None
+            else:
+                seen[key] = (lawnmower_time(g, flight, takeoff_xy, landing_xy), g.n, g)
         return seen[key]
 
     def better(a, b) -> bool:  # is estimate a better than b: seen as often as asked, faster, or as fast with fewer cells
+        if a is None or b is None:
+            return b is None and a is not None
         sa, sb = a[2].short_m2, b[2].short_m2
         if abs(sa - sb) > 0.5:  # a grid whose photos fall short of the views asked for comes after those that do not
             return sa < sb
@@ -507,13 +520,16 @@ def search_grid(
             t = trial(a, ph)
             if a not in per_angle or better(t, per_angle[a][0]):
                 per_angle[a] = (t, ph)
-    ranked = sorted(angles, key=lambda a: (round(per_angle[a][0][2].short_m2, 1), per_angle[a][0][0]))
+    if all(per_angle[a][0] is None for a in angles):
+        raise empty[0]
+    ranked = sorted((a for a in angles if per_angle[a][0] is not None),
+                    key=lambda a: (round(per_angle[a][0][2].short_m2, 1), per_angle[a][0][0]))
     best_key = None
     for a in ranked[:refine]:
         for da in (-2.0, -1.0, 0.0, 1.0, 2.0):
             for ph in FINE_PHASES + COARSE_PHASES:
                 t = trial(a + da, ph)
-                if best_key is None or better(t, seen[best_key]):
+                if t is not None and (best_key is None or better(t, seen[best_key])):
                     best_key = (round((a + da) % 180.0, 4), ph)
     seconds, cells, fg = seen[best_key]
     fg = replace(fg, inside_share=cell_shares(fg, polygon_m))

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import warnings
 import zipfile
 from dataclasses import dataclass, field, replace
@@ -147,7 +148,7 @@ def read_raw(
         and none chosen (with a list); a bad ``where``; no CRS and numbers that
         are not lon/lat.
     """
-    lay = read_features(path, format, layer=layer, where=where, crs=crs)
+    lay = read_features(path, format, layer=layer, where=where, crs=crs, feature=feature)
     chosen = _choose(lay, feature, where)
     notes = lay.notes + chosen.notes
     several = feature is not None or len(lay.features) > 1 or where is not None
@@ -180,20 +181,45 @@ def read_features(
     where: str | None = None,
     crs: str | None = None,
     all_layers: bool = False,
+    feature: int | None = None,
 ) -> Layer:
-    """Every polygon feature of a file's layer, in lon/lat, with its number from 1."""
+    """Every polygon feature of a file's layer, in lon/lat, with its number from 1.
+
+    With ``feature``, a layer of one GDAL layer is read a chunk at a time up
+    to that feature, and only it is kept: a parcel of a register of
+    hundreds of thousands is read without holding the others.
+    """
+    check_crs(crs)
+    raw = os.fspath(path)
     path = Path(path)
-    if not path.exists():
-        raise InputError(f"{path}: no such file")
-    if path.is_dir() and path.suffix.lower() != ".gdb":
-        raise InputError(f"{path}: is a directory, not a field boundary file (a File Geodatabase folder ends in .gdb)")
+    if raw.startswith("/vsi"):  # a path in one of GDAL's virtual file systems (/vsizip/, /vsicurl/, ...), as given
+        return _cleaned(_read_gdal(path, format, layer, where, crs, all_layers, feature, source=raw))
+    check_file(path)
     if (format or "").lower() == "wkt" or (format is None and _is_wkt(path)):
         if layer or where:
             raise InputError(f"{path}: a WKT file has no layers or attributes, so --layer and --where do not apply")
         return _cleaned(_read_wkt(path, crs))
     if format is None and path.suffix.lower() in (".geojson", ".json"):
         _check_json(path)
-    return _cleaned(_read_gdal(path, format, layer, where, crs, all_layers))
+    return _cleaned(_read_gdal(path, format, layer, where, crs, all_layers, feature))
+
+
+def check_file(path: Path) -> None:
+    """Refuse what is not a file to read: missing, a folder (but a File Geodatabase's), a device or a pipe."""
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except OSError as e:
+        raise InputError(f"{path}: cannot be read ({e.strerror or e.__class__.__name__})") from None
+    if path.is_dir():
+        if path.suffix.lower() != ".gdb":
+            raise InputError(f"{path}: is a directory, not a field boundary file (a File Geodatabase folder ends in .gdb)")
+        return
+    import stat
+
+    if not stat.S_ISREG(st.st_mode):
+        raise InputError(f"{path}: is not a regular file (a device or a pipe), not a field boundary file")
 
 
 def _cleaned(lay: Layer) -> Layer:
@@ -215,6 +241,9 @@ def _choose(lay: Layer, feature: int | None, where: str | None) -> Feature:
     """The one feature asked for, or the only one; else a one-line list of the first few."""
     count = len(lay.features)
     if feature is not None:
+        match = [f for f in lay.features if f.number == feature]
+        if match:
+            return match[0]
         if not 1 <= feature <= count:
             among = f" among those --where {where!r} selects" if where else ""
             raise InputError(f"{lay.path}: --feature {feature} does not exist; the layer holds {count} parcel(s){among}, numbered from 1")
@@ -237,8 +266,10 @@ def _describe(f: Feature, stem: str) -> str:
 # GDAL through pyogrio
 
 
-def _gdal_path(path: Path) -> str:
-    """The path GDAL opens: a File Geodatabase inside a zip is opened inside it."""
+def _gdal_path(path: Path, source: str | None = None) -> str:
+    """The path GDAL opens: a File Geodatabase inside a zip is opened inside it (``source``: a GDAL path as given)."""
+    if source is not None:
+        return source
     if path.suffix.lower() == ".zip":
         try:
             with zipfile.ZipFile(path) as z:
@@ -248,17 +279,21 @@ def _gdal_path(path: Path) -> str:
         gdbs = sorted({n[: n.lower().index(".gdb/") + 4] for n in names if ".gdb/" in n.lower()})  # the folder, as named
         if gdbs and not any(n.lower().endswith((".shp", ".kml", ".gpkg", ".geojson")) for n in names):
             return f"/vsizip/{path}/{gdbs[0]}"
-        if not any(n.lower().endswith((".shp", ".kml", ".gpkg", ".geojson", ".fgb", ".gml", ".dxf")) for n in names):
+        vector = [n for n in names if n.lower().endswith((".shp", ".kml", ".gpkg", ".geojson", ".fgb", ".gml", ".dxf"))]
+        if not vector:
             raise InputError(f"{path}: the archive holds no .shp, .kml, .gpkg, .geojson or .gdb")
+        folders = {n.rsplit("/", 1)[0] if "/" in n else "" for n in vector}
+        if len(folders) == 1 and (folder := folders.pop()):  # all in one folder of the archive: GDAL opens that folder
+            return f"/vsizip/{path}/{folder}"
     return str(path)
 
 
-def list_layers(path: Path, driver: str | None = None) -> tuple[str, list[tuple[str, str]]]:
+def list_layers(path: Path, driver: str | None = None, source: str | None = None) -> tuple[str, list[tuple[str, str]]]:
     """The path GDAL opens and the file's layers (name, geometry type); one line if GDAL cannot read it or it has none."""
     import pyogrio
     from pyogrio.errors import DataSourceError
 
-    source = _gdal_path(path)
+    source = _gdal_path(path, source)
     if driver:
         source = f"{driver}:{source}"
     try:
@@ -290,11 +325,16 @@ def read_error(path: Path, layer: str, where: str | None, e: Exception) -> Input
     return InputError(f"{path}: layer {layer!r} cannot be read ({_first_line(e)})")
 
 
-def _read_gdal(path: Path, driver: str | None, layer: str | None, where: str | None, crs: str | None, all_layers: bool) -> Layer:
+#: Features read at a time while looking for the one asked for (``--feature``).
+FEATURE_CHUNK = 2048
+
+
+def _read_gdal(path: Path, driver: str | None, layer: str | None, where: str | None, crs: str | None, all_layers: bool,
+               feature: int | None = None, source: str | None = None) -> Layer:
     import pyogrio
     from pyogrio.errors import DataLayerError, DataSourceError, FieldError, GeometryError
 
-    source, layers = list_layers(path, driver)
+    source, layers = list_layers(path, driver, source)
     try:
         with warnings.catch_warnings():  # an unclosed ring: said once the features are read
             warnings.simplefilter("ignore", RuntimeWarning)
@@ -307,15 +347,24 @@ def _read_gdal(path: Path, driver: str | None, layer: str | None, where: str | N
     names = [n for n, _ in layers]
     wanted = [check_layer(path, names, layer)] if layer is not None else names
     read: list[tuple[str, str, list[Feature], tuple[str, ...]]] = []
+    # one parcel asked for in a layer of one (not a KML's folders): read up to it, a chunk at a time
+    stream = feature is not None and feature >= 1 and len(wanted) == 1 and fmt not in ("kml", "kmz")
     for name in wanted:
         try:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", RuntimeWarning)
-                meta, fids, geoms, values = pyogrio.raw.read(source, layer=name, where=where, return_fids=True)
+                if stream:
+                    meta, fids, geoms, values, first = _read_up_to(pyogrio, source, name, where, feature, path)
+                else:
+                    meta, fids, geoms, values = pyogrio.raw.read(source, layer=name, where=where, return_fids=True)
+                    first = 1
         except (DataLayerError, DataSourceError, FieldError, GeometryError) as e:
             raise read_error(path, name, where, e) from None
         fields = [str(f) for f in meta["fields"]]
         layer_crs = meta.get("crs") or crs
+        if crs is not None and meta.get("crs") and not _same_crs(meta["crs"], crs):
+            raise InputError(f"{path}: the file declares its coordinate system ({_crs_label(pyproj.CRS.from_user_input(meta['crs']))});"
+                             f" --crs {crs} is for a file that declares none")
         features: list[Feature] = []
         unclosed = any("closed ring" in str(w.message) for w in caught)
         for k in range(len(fids)):
@@ -335,8 +384,8 @@ def _read_gdal(path: Path, driver: str | None, layer: str | None, where: str | N
     if len(read) > 1 and not all_layers and fmt not in ("kml", "kmz"):
         listed = ", ".join(f"{n} ({len(fs)} polygon features)" for n, _, fs, _ in read)
         raise InputError(f"{path}: {len(read)} layers hold polygons; pick one with --layer NAME: {listed}")
-    # a KML's folders are GDAL layers: they are read as one, numbered in order
-    features = [replace(f, number=i + 1) for i, f in enumerate(f for _, _, fs, _ in read for f in fs)]
+    # a KML's folders are GDAL layers: they are read as one, numbered in order (from the first read, streaming)
+    features = [replace(f, number=first + i) for i, f in enumerate(f for _, _, fs, _ in read for f in fs)]
     crs_names = {c for _, c, _, _ in read}
     if len(crs_names) > 1:
         raise InputError(f"{path}: its layers are in different coordinate systems ({', '.join(map(str, crs_names))})")
@@ -471,6 +520,42 @@ def _to_wgs84(crs_name: str):
     return source, name, pyproj.Transformer.from_crs(source, 4326, always_xy=True), source.area_of_use
 
 
+def check_crs(crs: str | None) -> None:
+    """Refuse a ``--crs`` pyproj does not know, before any file is read."""
+    if crs is None:
+        return
+    try:
+        pyproj.CRS.from_user_input(crs)
+    except pyproj.exceptions.CRSError:
+        raise InputError(f"--crs {crs!r} is not a coordinate system pyproj knows (EPSG:2154, EPSG:32631, ...)") from None
+
+
+def _same_crs(a, b) -> bool:
+    try:
+        return pyproj.CRS.from_user_input(a).equals(pyproj.CRS.from_user_input(b), ignore_axis_order=True)
+    except pyproj.exceptions.CRSError:
+        return False
+
+
+def _read_up_to(pyogrio, source: str, name: str, where: str | None, feature: int, path: Path):
+    """The layer's features from the ``feature``-th polygon one on (at most a chunk), read a chunk at a time:
+    ``(meta, fids, geoms, values, number of the first)``; the features before it are counted, not kept."""
+    seen, skip = 0, 0
+    while True:
+        meta, fids, geoms, values = pyogrio.raw.read(source, layer=name, where=where, return_fids=True,
+                                                     skip_features=skip, max_features=FEATURE_CHUNK)
+        if len(fids) == 0:
+            among = f" among those --where {where!r} selects" if where else ""
+            raise InputError(f"{path}: --feature {feature} does not exist; the layer holds {seen} parcel(s){among}, numbered from 1")
+        has = np.array([bool(_polygons_of(g, path)[0]) if g is not None else False for g in geoms], dtype=bool)
+        count = int(has.sum())
+        if seen + count >= feature:
+            k = int(np.flatnonzero(np.cumsum(has) == feature - seen)[0])
+            return meta, fids[k:k + 1], geoms[k:k + 1], [v[k:k + 1] for v in values], feature
+        seen += count
+        skip += len(fids)
+
+
 def _crs_label(crs: pyproj.CRS) -> str:
     auth = crs.to_authority(min_confidence=70)
     return f"{auth[0]}:{auth[1]}" if auth else crs.name
@@ -480,12 +565,20 @@ def _crs_label(crs: pyproj.CRS) -> str:
 # GeoJSON: parsed first, for a precise message when it is not JSON
 
 
+#: GeoJSON files larger than this are not parsed first for a precise message (GDAL reads them, and says what is wrong).
+JSON_CHECK_BYTES = 32 * 1024 * 1024
+
+
 def _check_json(path: Path) -> None:
+    if path.stat().st_size > JSON_CHECK_BYTES:
+        return
     text = _read_text(path)
     try:
         data = json.loads(text)
     except json.JSONDecodeError as e:
         raise InputError(f"{path}: not GeoJSON (line {e.lineno}, column {e.colno}: {e.msg})") from None
+    except RecursionError:
+        raise InputError(f"{path}: not a field boundary: its JSON is nested too deeply to read") from None
     if not isinstance(data, dict) or "type" not in data:
         raise InputError(f"{path}: not GeoJSON (no 'type' member)")
 

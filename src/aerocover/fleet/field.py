@@ -89,7 +89,7 @@ from ..mission.pipeline import (
 from ..mission.replay import Photos
 from ..views import Samples, ViewStats, view_stats
 from ..mission.route import plan_route
-from ..mission.waypoints import check_style
+from ..mission.waypoints import check_style, flown_turns
 from ..planners import Stop
 from ..terrain import TOLERANCE_M
 from .model import FleetProblem, make_fleet
@@ -123,6 +123,10 @@ class VehicleSpec:
     speed: float | None = None
     endurance_s: float | None = None
     name: str = ""
+
+
+#: The files a fleet writes beside its vehicles' folders: no vehicle may take one's name.
+FLEET_FILES = ("summary.json", "map.png", ".aerocover.json")
 
 
 def parse_uav(text: str, index: int = 1) -> VehicleSpec:
@@ -173,6 +177,9 @@ def _spec_from(entry: Any, index: int, where: str) -> VehicleSpec:
     name = entry.get("name", f"uav{index}")
     if not isinstance(name, str) or not name or any(ch in name for ch in "/\\:") or name.startswith("."):
         raise InputError(f"{where}: vehicle {index} name must be a plain folder name, not {name!r}")
+    if name.lower() in FLEET_FILES:
+        raise InputError(f"{where}: vehicle {index} name {name!r} is the name of a file the fleet writes beside the"
+                         " vehicles' folders; give it another")
     return VehicleSpec(takeoff=point("takeoff"), landing=point("landing"), speed=number("speed"),
                        endurance_s=endurance, name=name)
 
@@ -193,6 +200,8 @@ def read_fleet_file(path: str | os.PathLike) -> tuple[VehicleSpec, ...]:
             data = tomllib.loads(raw.decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError, tomllib.TOMLDecodeError) as e:
         raise InputError(f"{path}: not a TOML or JSON fleet file ({e})") from None
+    except RecursionError:
+        raise InputError(f"{path}: not a fleet file: nested too deeply to read") from None
     if isinstance(data, dict):
         entries = data.get("vehicle", data.get("vehicles"))
     else:
@@ -259,8 +268,8 @@ class FleetFieldPlan:
             "cells": int(p.grid.n),
             "photos": r.photos,
             "transit_cells": r.transit,
-            "turns": r.cost.turns,
-            "turns_by_angle": {str(a): v for a, v in r.cost.turns_by_angle.items()},
+            "turns": flown_turns(p.waypoints.xy)[0],
+            "turns_by_angle": {str(a): v for a, v in flown_turns(p.waypoints.xy)[1].items()},
             "path_length_m": r.cost.length_m,
             "mission_length_m": p.mission_length_m(),
             "flight_time_s": p.mission_time_s(),
@@ -498,7 +507,7 @@ def plan_fleet_field(
     photos, samples, counts = mission_views(fld, surv, [m for p in field_plans for m in p.sortie_missions])
     stats = view_stats(counts, samples.spacing_m, asked=fg.min_views)
     full_cov = coverage(fg, fld.utm, surv.footprint_along_m, surv.footprint_across_m, photos=photos)
-    warnings += views_warnings(fld, fg, stats, heading == "grid")
+    warnings += views_warnings(fld, surv, fg, stats, heading == "grid")
     if fld.repaired:
         warnings.insert(0, f"the boundary was repaired with make_valid ({fld.repaired})")
     warnings[:0] = [f"reading the boundary: {n}" for n in fld.notes]

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..io import png_metadata
-from .waypoints import DETOUR, TERRAIN
+from .waypoints import DETOUR, TERRAIN, flown_turns
 
 if TYPE_CHECKING:
     from .pipeline import FieldPlan
@@ -142,9 +142,14 @@ def save_map(plan: "FieldPlan", path: str | Path, dpi: int = 120) -> None:
         ax.add_patch(MplPolygon(np.asarray(poly.exterior.coords) - c0, closed=True, fc=fill, ec="#2e7d32", lw=1.5,
                                 label="field" if k == 0 else None))
     hole_label = "hole (overflown, no photos needed)" if plan.options.get("holes") == "overfly" else "no-fly hole"
-    for k, hole in enumerate(field.holes):
-        ax.add_patch(MplPolygon(np.asarray(hole.exterior.coords) - c0, closed=True, fc="white", ec="#b71c1c", lw=1.2,
-                                hatch="///", label=hole_label if k == 0 else None))
+    holes = field.holes
+    if len(holes) <= 50:
+        for k, hole in enumerate(holes):
+            ax.add_patch(MplPolygon(np.asarray(hole.exterior.coords) - c0, closed=True, fc="white", ec="#b71c1c", lw=1.2,
+                                    hatch="///", label=hole_label if k == 0 else None))
+    else:  # hundreds of holes: one collection, unhatched, draws in a moment
+        ax.add_collection(PolyCollection([np.asarray(h.exterior.coords) - c0 for h in holes], facecolors="#ffcdd2",
+                                         edgecolors="#b71c1c", linewidths=0.6, label=hole_label))
     # one collection for all cells: thousands of separate lines would be slow to draw
     corners = shapely.get_coordinates(fg.rectangles()).reshape(fg.n, 5, 2) - c0
     ax.add_collection(PolyCollection(corners, facecolors="none", edgecolors="#9e9e9e", linewidths=0.4, label="photo cell"))
@@ -178,10 +183,10 @@ def save_map(plan: "FieldPlan", path: str | Path, dpi: int = 120) -> None:
     if len(pts) > 2:
         d = np.diff(pts, axis=0)
         h = np.arctan2(d[:, 1], d[:, 0])
-        turn = np.abs((np.diff(h) + np.pi) % (2 * np.pi) - np.pi) > 1e-6
+        turn = np.degrees(np.abs((np.diff(h) + np.pi) % (2 * np.pi) - np.pi)) > 1e-4  # as flown_turns counts them
         t = pts[1:-1][turn]
         ax.scatter(t[:, 0], t[:, 1], s=26, facecolors="none", edgecolors="#6a1b9a", lw=0.8, zorder=5,
-                   label=f"turn ({int(turn.sum())})")
+                   label=f"turn ({flown_turns(plan.waypoints.xy)[0]})")
     ax.scatter(*(plan.takeoff_m - c0), s=90, marker="^", color="#2e7d32", ec="black", zorder=6, label="take-off")
     ax.scatter(*(plan.landing_m - c0), s=90, marker="v", color="#c62828", ec="black", zorder=6, label="landing")
     metric_axes(ax)

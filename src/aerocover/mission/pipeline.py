@@ -31,6 +31,7 @@ time. Without one, nothing of it runs.
 from __future__ import annotations
 
 import json
+import logging
 import math
 import os
 import time
@@ -47,6 +48,7 @@ from ..cost import CostModel, make_flight
 from ..errors import InputError
 from ..field import Field, read_field
 from ..field.gridding import AngleChoice, Coverage, FieldGrid, coverage, grid_field, search_grid
+from ..grid import components
 from ..io import AtomicDir, OutputFolder, write_text_atomic, write_with_atomic
 from ..planners import Stop
 from ..terrain import TOLERANCE_M, TerrainFlight, TerrainFollowing, check_following, read_dem
@@ -58,8 +60,10 @@ from ..errors import NoPathError
 from .lawnmower import lawnmowers
 from .route import Route, plan_route
 from .sorties import Sortie, plan_sorties, vertical_time
-from .waypoints import TERRAIN, Waypoints, check_style, item_count
+from .waypoints import TERRAIN, Waypoints, check_style, flown_turns, item_count
 from .waypoints import build as build_waypoints
+
+log = logging.getLogger(__name__)
 
 #: Farthest a take-off or landing point may be from the field, metres.
 MAX_POINT_DISTANCE_M = 3000.0
@@ -167,6 +171,7 @@ class FieldPlan:
         f, s, g, r, c = self.field, self.survey, self.grid, self.route, self.coverage
         rc = g.grid.cell_rc
         path_cost = r.cost
+        turns, by_angle = flown_turns(self.waypoints.xy)
         out = {
             "field": {
                 "name": f.name,
@@ -213,13 +218,14 @@ class FieldPlan:
                 "detour_waypoints": self.waypoints.detours,
                 "transit_reason": r.transit_reason,
                 "methods": r.extra.get("methods", []),
-                "parts": r.extra.get("parts", 1),
+                "parts": int(components(g.grid).max()) + 1 if g.n else 0,
                 "heading": "grid" if self.mission.heading_deg is not None else "track",
                 "heading_deg": self.mission.heading_deg,
             },
             "path": {
-                "turns": path_cost.turns,
-                "turns_by_angle": {str(k): v for k, v in path_cost.turns_by_angle.items()},
+                "turns": turns,
+                "turns_by_angle": {str(k): v for k, v in by_angle.items()},
+                "turns_note": "heading changes of the flown waypoints (the lawnmower's U-turns and the detours included)",
                 "length_m": path_cost.length_m,
                 "flight_time_s": path_cost.flight_time_s,
             },
@@ -232,6 +238,7 @@ class FieldPlan:
                 "length_m": self.mission_length_m(),
                 "flight_time_s": self.mission_time_s(),
                 "items": max(m.item_count for m in self.sortie_missions),
+                "items_total": sum(m.item_count for m in self.sortie_missions),
                 "total_time_s": self.total_time_s(),
                 "endurance_min": None if self.endurance_s is None else self.endurance_s / 60.0,
                 "endurance_note": "usable flight per battery, climb and descent included; the battery's own reserve"
@@ -474,6 +481,9 @@ def plan_field(
     tk = parse_point(takeoff, "take-off")
     ld = parse_point(landing, "landing")
     fld = field_for(field, surv, exclude=exclude, repair=repair)
+    log.info("field %s: %.2f ha, %d hole(s), %s; photos %.1f x %.1f m, cells %.1f x %.1f m (%.2f s)", fld.name, fld.area_ha,
+             len(fld.holes), fld.projection.name, surv.footprint_along_m, surv.footprint_across_m, *surv.cell_size,
+             time.perf_counter() - t0)
     proj = fld.projection
     note = "take-off and landing points as given"
     if tk is None and ld is None:
@@ -497,6 +507,9 @@ def plan_field(
     search_flight = flight if terrain is None else TerrainFlight(flight, terrain, insert=True)
     fg, choice = lay_grid(fld, surv, grid_angle, search_flight, connectivity=connectivity, max_cells=max_cells,
                           takeoff_m=tk_m, landing_m=ld_m, cells=cells, min_views=min_views)
+    log.info("grid: %d cells at %.1f deg (%s), %d added for %d views at every point, least %d (%.2f s)", fg.n,
+             fg.angle_deg, f"{choice.grids} grids tried" if choice else "given", fg.added, fg.min_views or 0,
+             fg.least_views, time.perf_counter() - t0)
     cost = CostModel(objective="time", cell_size=cell, flight=flight, waypoints=waypoints)
     zones = no_fly_zones(fld, holes)
     batteries = dict(altitude_m=surv.altitude_m, endurance_s=endurance_seconds(endurance_min), max_items=max_items,
@@ -504,6 +517,8 @@ def plan_field(
     route, tried = best_route(fg, cost, tk_m, ld_m, zones, pattern=pattern, planner=planner, rng=seed,
                               time_limit=time_limit, callback=callback, batteries=batteries, terrain=terrain,
                               held=held)
+    for t in tried:
+        log.info("route %s: %.1f s of flight%s", t["route"], t["flight_time_s"], " (chosen)" if t["chosen"] else "")
     plan = make_field_plan(
         fld, surv, fg, choice, route, cost, takeoff=tk, landing=ld, takeoff_m=tk_m, landing_m=ld_m,
         note=note, trigger=trigger, seed=seed, started=t0, style=waypoints, holes=holes,
@@ -967,6 +982,10 @@ def make_field_plan(
     if views:
         photos, samples, counts = mission_views(fld, surv, sortie_missions)
         stats = view_stats(counts, samples.spacing_m, asked=fg.min_views)
+        log.info("views of the %d photos as flown: min %d, 5th percentile %d, median %d over %d points",
+                 len(photos), stats.min, stats.p5, stats.median, stats.points)
+    log.info("mission: %d waypoint(s), %d sortie(s), at most %d items", len(wps), len(sorties),
+             max(m.item_count for m in sortie_missions))
     cov = coverage(fg, fld.utm, surv.footprint_along_m, surv.footprint_across_m, photos=photos)
     warnings = []
     crossing = hole_crossings(np.vstack([tk_m, wps.xy, ld_m]), zones)
@@ -983,7 +1002,7 @@ def make_field_plan(
             f" at {surv.altitude_m:.0f} m): {len(wps.shots)} overlapping photos; fly lower for a finer GSD"
         )
     if views:
-        warnings += views_warnings(fld, fg, stats, held)
+        warnings += views_warnings(fld, surv, fg, stats, held)
     return FieldPlan(
         field=fld,
         survey=surv,
@@ -1012,14 +1031,25 @@ def make_field_plan(
     )
 
 
-def views_warnings(fld: Field, fg: FieldGrid, stats: ViewStats, held: bool) -> list[str]:
+def lattice_views(surv: Survey, cell_size: tuple[float, float]) -> int:
+    """The most photos of a lattice of cells that can see one point: as many as fit in a footprint (2 m smaller
+    all round, as the grid counts them) along the rows, times across."""
+    a = surv.footprint_along_m - 2 * PHOTO_MARGIN_M
+    c = surv.footprint_across_m - 2 * PHOTO_MARGIN_M
+    return (int(math.floor(a / cell_size[0])) + 1) * (int(math.floor(c / cell_size[1])) + 1)
+
+
+def views_warnings(fld: Field, surv: Survey, fg: FieldGrid, stats: ViewStats, held: bool) -> list[str]:
     """Where the field is seen fewer times than asked: by the grid (no cell could help), or by the photos as flown."""
     out = []
     if fg.min_views and fg.short_m2 > 0.5:
         lon, lat = (float(np.asarray(v).ravel()[0]) for v in fld.projection.inverse([fg.short_at_m[0]], [fg.short_at_m[1]]))
+        most = lattice_views(surv, fg.cell_size)
+        why = (f"the overlaps let at most {most} photos see a point; raise --front-overlap or --side-overlap"
+               if most < fg.min_views else
+               "no photo may be taken where more would see it (a no-fly zone beside it, or the field too thin or too small)")
         out.append(f"{fg.short_m2:.0f} m2 of the field is seen by fewer than {fg.min_views} photos (at least {fg.least_views}),"
-                   f" the most of it near {lon:.6f},{lat:.6f}: no photo may be taken where more would see it"
-                   " (a no-fly zone beside it, or the field too thin or too small)")
+                   f" the most of it near {lon:.6f},{lat:.6f}: {why}")
     if stats.asked and stats.short_share > 0 and fg.short_m2 <= 0.5:
         why = ("photos turned with the vehicle; --heading grid holds them on the grid's bearing" if not held
                else "photos taken off their cells")
@@ -1090,8 +1120,10 @@ def write_outputs(plan: FieldPlan, out: str | os.PathLike, formats: Iterable[str
         inputs = [plan.field.source, *inputs]
     folder = OutputFolder(out, field_identity(plan.field), overwrite=overwrite, inputs=inputs)
     folder.check([OUTPUTS[k] for k in fmts] + list(extra or {}))
+    t0 = time.perf_counter()
     written = write_plan_files(plan, out, fmts, geofence=geofence, guard=folder.guard, extra=extra)
     folder.finish(written)
+    log.info("wrote %d file(s) to %s (%.2f s)", len(written), out, time.perf_counter() - t0)
     return written
 
 
@@ -1186,8 +1218,10 @@ def summary_text(plan: FieldPlan) -> str:
         f"  grid         {g['cells']} cells ({g['rows']} x {g['cols']}) at {g['angle_deg']:.1f} deg ({g['angle_mode']})",
         f"  coverage     {100 * c['photo_coverage_share']:.2f} % of the field photographed; {100 * c['photo_area_outside_share']:.1f} % of photo area outside it",
         *views_lines(s["views"], r),
-        f"  photos       {r['photos']} at {r['waypoints']} {r['waypoint_style']} waypoints, {m['items']} mission items;"
-        f" {r['transit_cells']} transit cell(s)"
+        f"  photos       {r['photos']} at {r['waypoints']} {r['waypoint_style']} waypoints, "
+        + (f"{m['items_total']} mission items in {len(m['sorties'])} missions (at most {m['items']} each);"
+           if len(m["sorties"]) > 1 else f"{m['items']} mission items;")
+        + f" {r['transit_cells']} transit cell(s)"
         + (f", {r['detour_waypoints']} detour waypoint(s) around no-fly holes" if r["detour_waypoints"] else ""),
     ]
     if r["transit_reason"]:

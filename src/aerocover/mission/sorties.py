@@ -76,7 +76,7 @@ import numpy as np
 import shapely
 
 from ..errors import InputError
-from .detour import MARGIN_M, add_detours
+from .detour import MARGIN_M, Zones, add_detours
 from .waypoints import FIXED_ITEMS, NONE, RUN_END, RUN_RESUME, RUN_START, SHOT, Waypoints, item_count
 
 __all__ = ["Sortie", "plan_sorties", "vertical_time"]
@@ -262,8 +262,8 @@ def _transit_detours(fixed, pts: np.ndarray, holes, outbound: bool) -> list[np.n
     out = [empty] * len(pts)
     if not holes or len(pts) == 0:
         return out
-    zones = shapely.union_all(list(holes)).buffer(MARGIN_M, join_style="mitre")
-    shapely.prepare(zones)
+    merged = Zones.of(holes)  # merged once for every leg, and for the plan's other routes and sorties
+    zones = merged.union
     f = np.broadcast_to(np.asarray(fixed, dtype=float), pts.shape)
     ends = np.stack([f, pts] if outbound else [pts, f], axis=1)
     ok = np.isfinite(pts).all(axis=1)
@@ -274,7 +274,7 @@ def _transit_detours(fixed, pts: np.ndarray, holes, outbound: bool) -> list[np.n
     for i in np.flatnonzero(touched):
         key = tuple(np.round(ends[i].ravel(), 6))
         if key not in cache:
-            flown, _ = add_detours(ends[i], holes)
+            flown, _ = add_detours(ends[i], holes, zones=merged)
             cache[key] = flown[1:-1]
         out[i] = cache[key]
     return out

@@ -145,6 +145,31 @@ def same_heading(xy: np.ndarray) -> np.ndarray:
     return (np.abs(cross) <= _COLLINEAR * np.maximum(scale, 1e-12)) & (dot > 0)
 
 
+def flown_turns(xy: np.ndarray) -> tuple[int, dict[int, int]]:
+    """The turns of a flown polyline (metres): its inner points where the heading changes, and how many of each size.
+
+    Every route counts its turns this way, the lawnmower's U-turns and the
+    detours round holes included (``summary.json``, the printed summary,
+    ``batch.csv`` and ``map.png``). A turn's size is its heading change
+    rounded to a multiple of 45 degrees (at least 45).
+
+    >>> flown_turns(np.array([[0, 0], [10, 0], [10, 5], [0, 5], [0, 10]], float))
+    (3, {90: 3})
+    """
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    if len(xy) < 3:
+        return 0, {}
+    d = np.diff(xy, axis=0)
+    d = d[np.hypot(d[:, 0], d[:, 1]) > 1e-9]
+    if len(d) < 2:
+        return 0, {}
+    h = np.arctan2(d[:, 1], d[:, 0])
+    change = np.degrees(np.abs((np.diff(h) + np.pi) % (2 * np.pi) - np.pi))
+    turned = change[change > 1e-4]
+    sizes = np.clip(np.round(turned / 45.0) * 45, 45, 180).astype(int)
+    return int(len(turned)), {int(k): int((sizes == k).sum()) for k in sorted(set(sizes.tolist()))}
+
+
 def photo_runs(xy: np.ndarray, photo: np.ndarray, jump: np.ndarray) -> list[tuple[int, int]]:
     """Maximal ``(first, last)`` visits of photographed cells flown in one straight line, in order.
 

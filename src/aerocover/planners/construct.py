@@ -34,9 +34,9 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
+from ..jit import njit
 from ..errors import InputError, NoPathError
 from ..grid import DIRECTIONS
 from ..problem import Problem, diagnose
@@ -117,7 +117,7 @@ def _ring_tables(grid) -> np.ndarray:
     return ring
 
 
-@numba.njit(cache=True)
+@njit
 def _splits(u, ring, visited, conn8, head):
     """Whether removing ``u`` may split the region around it (a local test).
 
@@ -159,7 +159,7 @@ def _splits(u, ring, visited, conn8, head):
     return groups >= 2
 
 
-@numba.njit(cache=True)
+@njit
 def _reach(nb, visited, src, excl, head, queue, mark, stamp):
     """Cells reached from ``src`` in the region (unvisited plus ``head``) without ``excl``."""
     head_i = 0
@@ -178,7 +178,7 @@ def _reach(nb, visited, src, excl, head, queue, mark, stamp):
     return tail
 
 
-@numba.njit(cache=True)
+@njit
 def _neck_ok(nb, visited, w, u, end, size, queue, mark, stamp):
     """May the path from head ``u`` to ``end`` still pass a would-be cut cell ``w``?
 
@@ -197,7 +197,7 @@ def _neck_ok(nb, visited, w, u, end, size, queue, mark, stamp):
     return got + _reach(nb, visited, u, w, u, queue, mark, stamp + 1) == size - 1
 
 
-@numba.njit(cache=True)
+@njit
 def _sweep_dfs(nb, ring, conn8, start, end, axis, first_sign, noise, max_steps):
     """Depth-first sweep with pruning; returns ``(path, steps)``, path empty on failure.
 

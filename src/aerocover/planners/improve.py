@@ -45,10 +45,10 @@ from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 from ortools.sat.python import cp_model
 
+from ..jit import njit
 from ..errors import InputError
 from ..problem import Problem
 from . import register
@@ -246,7 +246,7 @@ def _window_at(rng: np.random.Generator, grid, best: np.ndarray, moves: np.ndarr
     return (rc[:, 0] >= r0) & (rc[:, 0] < r0 + hh) & (rc[:, 1] >= c0) & (rc[:, 1] < c0 + ww)
 
 
-@numba.njit(cache=True)
+@njit
 def _walk(succ, start, end):
     """The path that follows ``succ`` from ``start``; empty unless it covers every cell and ends at ``end``."""
     n = len(succ)
