@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from aerocover import CostModel, Grid, InputError, Stop, available, make_problem, solve
-from aerocover.planners.auto import AutoParams, _axis_starts, default_time_limit, sweep_axis
+from aerocover.planners.auto import AutoParams, _axis_starts, default_work, sweep_axis
 from aerocover.planners.construct import construct_paths
 
 
@@ -85,9 +85,9 @@ def test_a_target_stops_the_search_early(load):
 
 
 def test_the_default_budget_grows_with_the_area():
-    assert default_time_limit(100) == 10
-    assert default_time_limit(6000) == pytest.approx(50)
-    assert default_time_limit(10**6) == 300
+    assert default_work(100) == 10
+    assert default_work(6000) == pytest.approx(50)
+    assert default_work(10**6) == 300
 
 
 def test_bad_parameters_are_input_errors():

@@ -85,6 +85,6 @@ def test_params_are_checked():
     from aerocover import InputError
 
     with pytest.raises(InputError):
-        CoverParams(time_limit=0)
+        CoverParams(work=0)
     with pytest.raises(InputError):
         CoverParams(max_rounds=0)

@@ -293,7 +293,7 @@ def test_without_a_dem_the_files_are_byte_for_byte_the_golden_ones(tmp_path, nam
         elif path.name == "summary.json":
             a, b = json.loads(path.read_text()), json.loads((out / path.name).read_text())
             for s in (a, b):
-                s.pop("runtime_s")
+                s.pop("timing")
             assert a == b
         else:
             assert (out / path.name).read_bytes() == path.read_bytes(), path.name

@@ -72,6 +72,9 @@ LP_MAX_CELLS = 20000
 #: dual bound after 2 s (16) is no better than the cycle-cover bound.
 LINE_SECONDS = 1.0
 
+#: Branch-and-bound nodes HiGHS may explore for the line-cover bound (where it is not proven by then, its dual bound).
+LINE_NODES = 500
+
 
 def lines(grid: Grid) -> tuple[np.ndarray, np.ndarray]:
     """Maximal straight runs of cells.
@@ -188,7 +191,8 @@ def _bound(grid: Grid, time_limit: float, ends: tuple[int, int] | None) -> tuple
         constraints=constraints,
         integrality=np.ones(len(c)),
         bounds=Bounds(0, upper),
-        options={"time_limit": time_limit, "disp": False},
+        # a node limit, so that the bound is the same on any machine; the time limit guards it
+        options={"node_limit": LINE_NODES, "time_limit": 20 * time_limit, "disp": False},
     )
     if res.status == 0 and res.fun is not None:
         return max(int(round(res.fun)) - 1, 0), True
@@ -412,7 +416,6 @@ def _integer_cycle_bound(prog: CycleCoverProgramme, time_limit: float) -> float:
     solver = cp_model.CpSolver()
     solver.parameters.num_workers = 1
     solver.parameters.max_deterministic_time = CC_IP_WORK
-    solver.parameters.max_time_in_seconds = max(min(time_limit, 5 * CC_IP_WORK), 0.01)
     solver.parameters.linearization_level = 2
     with solving(solver):
         code = solver.Solve(model)

@@ -12,6 +12,7 @@ is left.
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from contextlib import contextmanager
@@ -23,10 +24,12 @@ _THREADS: int | None = None
 
 
 def set_threads(n: int | None) -> None:
-    """Let every search use at most ``n`` threads (``None``: as many as each asks for).
+    """Let the searches run at most ``n`` of their own jobs at once (``None``: as many as each asks for).
 
     A batch that plans one parcel per core sets 1, so that parcels running
-    side by side do not fight over the cores.
+    side by side do not fight over the cores. It changes how long a search
+    takes, never what it finds: CP-SAT keeps its worker count (its
+    interleaved search gives the same answer for a given count only).
     """
     global _THREADS
     if n is not None and n < 1:
@@ -39,6 +42,25 @@ def threads(wanted: int) -> int:
     return wanted if _THREADS is None else max(1, min(wanted, _THREADS))
 
 
+def by_work(solver, work: float, deadline: float = math.inf, workers: int = 1, interleave: bool = True) -> None:
+    """Make a ``cp_model.CpSolver`` end by its work: ``work`` of CP-SAT's deterministic time.
+
+    ``workers`` > 1 run CP-SAT's interleaved search, which gives the same
+    answer on any machine for a given worker count; ``interleave=False``
+    keeps its parallel portfolio (CP-SAT's core search on the turn-credit
+    models proves in a tenth of the time that way, but which of several
+    optimal paths it returns may change from run to run). A finite
+    ``deadline`` (``time.perf_counter``; a caller's time limit) caps the
+    wall clock too.
+    """
+    p = solver.parameters
+    p.max_deterministic_time = max(float(work), 1e-3)
+    p.num_workers = int(workers)
+    p.interleave_search = interleave and workers > 1
+    if math.isfinite(deadline):
+        p.max_time_in_seconds = max(deadline - time.perf_counter(), 0.01)
+
+
 @contextmanager
 def solving(solver):
     """Register ``solver`` (a ``cp_model.CpSolver``) while its search runs.
@@ -49,8 +71,6 @@ def solving(solver):
     Ctrl-C for itself, stop that one search and let the program go on.
     """
     solver.parameters.catch_sigint_signal = False
-    if _THREADS is not None:  # 0 is CP-SAT's "every core"
-        solver.parameters.num_workers = threads(solver.parameters.num_workers or _THREADS)
     with _LOCK:
         if _STOPPED.is_set():
             solver.parameters.max_time_in_seconds = 0.0

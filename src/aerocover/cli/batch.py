@@ -24,6 +24,10 @@ from .plan import add_survey_arguments, add_terrain_arguments, positive_int, sur
 #: Exit code of a batch that finished with some parcels failed.
 SOME_FAILED = 5
 
+#: Seconds a parcel may plan without a --time-limit before it is stopped and failed: a guard against a
+#: search that never ends, far beyond the 2 minutes the largest fields of the benchmarks take.
+PARCEL_TIMEOUT_S = 1800.0
+
 DESCRIPTION = """Plan every parcel of a layer (any vector file GDAL reads) with the pipeline of 'aerocover plan',
 one task per parcel on a Dask cluster: local processes by default, or the cluster at --scheduler.
 Writes DIR/<parcel id>/ with each parcel's mission files, DIR/batch.csv, DIR/batch.json,
@@ -58,7 +62,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     where.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler to run on (tcp://HOST:8786) instead of local processes")
     c.add_argument("--threads", type=positive_int, default=1, metavar="N", help="solver threads per parcel (default 1)")
     c.add_argument("--parcel-timeout", type=float, metavar="S",
-                   help="seconds after which a parcel's planning is stopped and the parcel failed (default 3 x --time-limit + 60)")
+                   help="seconds after which a parcel's planning is stopped and the parcel failed (default 3 x --time-limit + 60,"
+                        " or 1800 without a time limit)")
     lay = p.add_argument_group("parcels")
     lay.add_argument("--layer", metavar="NAME", help="the layer to read, in a file of several")
     lay.add_argument("--where", metavar="SQL", help="an OGR SQL clause on the attributes: only the parcels it selects")
@@ -98,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
     kwargs.pop("callback", None)
     kwargs.pop("exclude", None)
     kwargs.update(dem_options(args))
-    timeout = args.parcel_timeout or 3 * float(args.time_limit) + 60.0
+    timeout = args.parcel_timeout or (3 * float(args.time_limit) + 60.0 if args.time_limit else PARCEL_TIMEOUT_S)
     parcels_options = dict(layer=args.layer, where=args.where, id_field=args.id_field, takeoff_fields=args.takeoff_fields,
                            landing_fields=args.landing_fields, crs=args.crs, limit=args.limit)
     first = next(iter_parcels(args.parcels, **dict(parcels_options, limit=1)), None)  # the layer and fields checked now

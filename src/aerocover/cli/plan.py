@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import threading
 import time
@@ -78,7 +79,13 @@ def add_survey_arguments(p: argparse.ArgumentParser) -> None:
                     help="auto: the fastest of the lawnmower over the grid and the planner's paths (default);"
                          " lawnmower: the survey a ground station draws, over the same cells; planner: the planner's path alone")
     pl.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    pl.add_argument("--time-limit", type=float, default=30.0, metavar="S", help="seconds per planner run (default 30)")
+    pl.add_argument("--time-limit", type=float, default=None, metavar="S",
+                    help="seconds of planning at most (default: none; the searches end by their work, so that the"
+                         " same field gives the same mission on any machine; a limit that ends one makes it depend"
+                         " on the machine, and the summary says so)")
+    pl.add_argument("--work", type=float, default=None, metavar="W",
+                    help="work-seconds of each planner run, about seconds of one idle core (default: by the grid's"
+                         " size, 10 to 300)")
     pl.add_argument("--speed", type=float, default=5.0, metavar="M/S", help="cruise speed (default 5)")
     pl.add_argument("--endurance", type=float, default=ENDURANCE_MIN, metavar="MIN",
                     help=f"usable minutes of flight per battery, climb and descent included (default {ENDURANCE_MIN:g});"
@@ -225,6 +232,7 @@ def survey_options(args: argparse.Namespace, progress: "Progress | None") -> dic
         planner=args.planner,
         seed=args.seed,
         time_limit=args.time_limit,
+        work=args.work,
         max_cells=args.max_cells,
         allow_high=args.allow_high,
         connectivity=args.connectivity,
@@ -274,6 +282,8 @@ def run(args: argparse.Namespace) -> int:
     show = args.progress == "always" or (args.progress == "auto" and sys.stderr.isatty() and not args.quiet)
     if args.time_limit is not None and not args.time_limit > 0:
         raise InputError("--time-limit must be positive seconds")
+    if args.work is not None and not (args.work > 0 and math.isfinite(args.work)):
+        raise InputError("--work must be positive work-seconds")
     progress = Progress(args.time_limit) if show else None
     terrain = terrain_options(args)
     # the field read, and the output folder checked, before any planning

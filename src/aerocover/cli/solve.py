@@ -23,7 +23,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--objective", choices=OBJECTIVES, default=None,
                    help="what to minimise (default: time where a cell size is known, else turns)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--time-limit", type=float, default=None, metavar="S", help="seconds the planner may run")
+    p.add_argument("--time-limit", type=float, default=None, metavar="S",
+                   help="seconds the planner may run, at most (default: none; the search ends by its work, so that"
+                        " a seed gives the same path on any machine)")
+    p.add_argument("--work", type=float, default=None, metavar="W",
+                   help="the search's work budget in work-seconds, about seconds of one idle core (CP-SAT's"
+                        " deterministic time; default: the planner's for the instance's size)")
     p.add_argument("--max-iterations", type=int, default=None, metavar="N", help="iteration limit (Harmony Search: improvisations)")
     p.add_argument("--cell-size", type=float, default=None, metavar="M", help="cell size in metres for lengths and flight times")
     p.add_argument("--speed", type=float, default=5.0, metavar="M/S", help="cruise speed for flight times (default 5)")
@@ -63,6 +68,7 @@ def result_json(instance_name: str, result: Result) -> dict:
         "bound": result.bound,
         "gap": result.gap,
         "message": result.message,
+        "time_limit_bound": bool(result.extra.get("time_limit_bound", False)),
     }
 
 
@@ -105,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
     objective = args.objective or ("time" if cell_size else "turns")
     flight = make_flight(args.flight_model, args.speed, args.accel)
     cost = CostModel(objective=objective, cell_size=cell_size, flight=flight, waypoints=args.waypoints)
-    stop = Stop(time_limit=args.time_limit, max_iterations=args.max_iterations)
+    stop = Stop(time_limit=args.time_limit, max_iterations=args.max_iterations, work=args.work)
     uav = None if args.uav is None else args.uav - 1
     problem = inst.problem(cost, uav=uav)
     result = solve(problem, args.planner, rng=args.seed, stop=stop)

@@ -28,7 +28,7 @@ def run_fleet(args: argparse.Namespace, inst: Instance) -> int:
         flight=make_flight(args.flight_model, args.speed, args.accel),
     )
     fleet = fleet_from_instance(inst, cost)
-    stop = Stop(time_limit=args.time_limit, max_iterations=args.max_iterations)
+    stop = Stop(time_limit=args.time_limit, max_iterations=args.max_iterations, work=args.work)
     result = plan_fleet(fleet, args.planner, rng=args.seed, stop=stop)
     if args.plot:
         from ..fleet.plot import save_fleet_plot

@@ -351,7 +351,7 @@ def plan_fleet_field(
     flight_model: str = "arducopter",
     planner="auto",
     seed: int = 0,
-    time_limit: float | None = 30.0,
+    time_limit: float | None = None,
     max_cells: int = MAX_CELLS,
     allow_high: bool = False,
     connectivity: int = 8,

@@ -255,17 +255,22 @@ class FieldPlan:
                 "status": r.status,
                 "objective": self.cost.objective,
                 "seed": self.seed,
-                "planner_runtime_s": r.extra.get("planner_runtime_s", 0.0),
                 "pattern": self.options.get("pattern"),
                 "holes": self.options.get("holes", "avoid"),
                 "candidates": self.options.get("candidates", []),
+                "work": self.options.get("work"),
+                "time_limit_s": self.options.get("time_limit"),
+                "time_limit_bound": bool(self.options.get("time_limit_bound", False)),
+                "time_limit_note": "the searches end by the work they have done, so that the same field, options and"
+                                   " seed give the same mission on any machine; a time limit that ended one first"
+                                   " (time_limit_bound) makes it depend on the machine",
             },
-            "runtime_s": self.runtime,
             "warnings": list(self.warnings),
+            "timing": {"runtime_s": self.runtime, "planner_runtime_s": r.extra.get("planner_runtime_s", 0.0)},
         }
         if self.terrain is not None:
             out["route"]["terrain_waypoints"] = sum(sw.waypoints.terrain for sw in self.sorties)
-            tail = {k: out.pop(k) for k in ("runtime_s", "warnings")}
+            tail = {k: out.pop(k) for k in ("warnings", "timing")}
             out["terrain"] = self.terrain_summary()
             out.update(tail)
         return out
@@ -386,7 +391,8 @@ def plan_field(
     flight_model: str = "arducopter",
     planner="auto",
     seed: int = 0,
-    time_limit: float | None = 30.0,
+    time_limit: float | None = None,
+    work: float | None = None,
     max_cells: int = MAX_CELLS,
     allow_high: bool = False,
     connectivity: int = 8,
@@ -428,8 +434,17 @@ def plan_field(
         Default: the field's boundary vertex nearest to its centroid, both.
     speed, accel : float
         Flight model for the ``time`` objective and the estimates.
-    planner, seed, time_limit, callback
+    planner, seed, callback
         For :func:`aerocover.planners.solve`.
+    work : float or None
+        Work-seconds of each planner run (:class:`~aerocover.planners.Stop`);
+        ``None``: the planner's default for the grid's size. The searches end
+        by their work, so that the same field, options and seed give the same
+        mission on any machine.
+    time_limit : float or None
+        Seconds of planning at most, shared by the planner runs; where it ends
+        a search first, the mission may depend on the machine and the summary
+        says so (``planner.time_limit_bound``).
     max_cells : int
         Refuse grids with more cells.
     allow_high : bool
@@ -515,7 +530,7 @@ def plan_field(
     batteries = dict(altitude_m=surv.altitude_m, endurance_s=endurance_seconds(endurance_min), max_items=max_items,
                      split=split_missions)
     route, tried = best_route(fg, cost, tk_m, ld_m, zones, pattern=pattern, planner=planner, rng=seed,
-                              time_limit=time_limit, callback=callback, batteries=batteries, terrain=terrain,
+                              time_limit=time_limit, work=work, callback=callback, batteries=batteries, terrain=terrain,
                               held=held)
     for t in tried:
         log.info("route %s: %.1f s of flight%s", t["route"], t["flight_time_s"], " (chosen)" if t["chosen"] else "")
@@ -524,7 +539,8 @@ def plan_field(
         note=note, trigger=trigger, seed=seed, started=t0, style=waypoints, holes=holes,
         endurance_s=batteries["endurance_s"], max_items=max_items, split=split_missions,
         options={"planner": planner if isinstance(planner, str) else getattr(planner, "__name__", "custom"),
-                 "time_limit": time_limit, "pattern": pattern, "holes": holes, "candidates": tried},
+                 "time_limit": time_limit, "work": work, "time_limit_bound": any(c["time_limit_bound"] for c in tried),
+                 "pattern": pattern, "holes": holes, "candidates": tried},
         terrain=terrain, heading=heading,
     )
     return plan
@@ -698,8 +714,8 @@ def sorties_seconds(sorties, takeoff_m: np.ndarray, landing_m: np.ndarray, fligh
 
 
 def best_route(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m: np.ndarray, zones, *,
-               pattern: str = "auto", planner="auto", rng: int = 0, time_limit: float | None = 30.0,
-               callback=None, batteries: dict | None = None,
+               pattern: str = "auto", planner="auto", rng: int = 0, time_limit: float | None = None,
+               work: float | None = None, callback=None, batteries: dict | None = None,
                terrain: TerrainFollowing | None = None, held: bool = False) -> tuple[Route, list[dict]]:
     """The route whose mission, take-off to landing, flies fastest, and what was tried.
 
@@ -718,7 +734,7 @@ def best_route(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m:
     ld_rc = fg.m_to_rc(landing_m)[0]
 
     def planned(start_order, end_order, limit) -> Route:
-        stop = Stop(time_limit=limit) if limit else Stop()
+        stop = Stop(time_limit=limit or None, work=work)
         return plan_route(grid, start_order, end_order, cost, planner=planner, rng=rng, stop=stop, callback=callback,
                           landing_xy=np.array([ld_rc[1] * cell[0], -ld_rc[0] * cell[1]]))
 
@@ -779,7 +795,8 @@ def fastest(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m: np
 
     timed = [(seconds(r), name, r) for name, r in candidates]
     best = min(range(len(timed)), key=lambda k: timed[k][0])
-    tried = [{"route": name, "flight_time_s": t, "planner": r.planner, "chosen": k == best}
+    tried = [{"route": name, "flight_time_s": t, "planner": r.planner, "chosen": k == best,
+              "time_limit_bound": bool(r.extra.get("time_limit_bound", False))}
              for k, (t, name, r) in enumerate(timed)]
     return timed[best][2], tried
 
@@ -1242,7 +1259,7 @@ def summary_text(plan: FieldPlan) -> str:
         f"  flight time  {m['flight_time_s'] / 60:.1f} min estimated at {m['speed_m_s']:g} m/s ({m['length_m']:.0f} m from take-off to landing),"
         f" {m['total_time_s'] / 60:.1f} min with climbs and descents",
         f"  ends         start cell {r['start_rc']}, end cell {r['end_rc']}: {r['end_choice']}",
-        f"  planner      {pl['name']} ({pl['status']}), objective {pl['objective']}, seed {pl['seed']}; {s['runtime_s']:.2f} s in all",
+        f"  planner      {pl['name']} ({pl['status']}), objective {pl['objective']}, seed {pl['seed']}; {s['timing']['runtime_s']:.2f} s in all",
     ]
     if m["endurance_min"] is not None:
         n = len(m["sorties"])

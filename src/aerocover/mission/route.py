@@ -513,7 +513,8 @@ def plan_route(
         planner=planner_name,
         runtime=time.perf_counter() - t0,
         status=status,
-        extra={"methods": methods, "parts": nparts, "planner_runtime_s": sum(r.runtime for r in results)},
+        extra={"methods": methods, "parts": nparts, "planner_runtime_s": sum(r.runtime for r in results),
+               "time_limit_bound": any(r.extra.get("time_limit_bound", False) for r in results)},
     )
 
 

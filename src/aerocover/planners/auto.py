@@ -42,9 +42,9 @@ from ..grid import move_codes
 from ..problem import Problem
 from . import register
 from .base import Callback, History, Result, Stop, make_result
-from .construct import construct_paths, restart_deadline, surrogate_cost
+from .construct import construct_paths, surrogate_cost
 from .improve import LnsParams, improve
-from ..stopping import solving
+from ..stopping import by_work, solving
 
 
 @dataclass(frozen=True)
@@ -56,25 +56,26 @@ class AutoParams:
     exact_cells : int
         Areas up to this many cells go to CP-SAT first.
     construct_share : float
-        Share of the time limit the sweep constructor's restarts may use on
+        Share of the work budget the sweep constructor's restarts may use on
         larger areas (the rest goes to LNS). Restarts pay: on nl-arable-5m
         the best of 6 s of them has 331 turns, of 15 s 315, where the
         first sweep has 505 and a minute of LNS from it reaches 464
         (measured with 57.5 s for the whole of ``auto``: 295 turns at 0.25,
         346 at 0.1, 303 at 0.5).
     exact_share : float
-        Share of the time limit CP-SAT may use there when it runs alone.
+        Share of the work budget CP-SAT may use there when it runs alone.
     exact_time : float
-        ... and at most this many seconds.
+        ... and at most this much deterministic time.
     head_start : float
         Seconds CP-SAT's core search runs alone before LNS starts beside
         it; long enough to prove most small areas (the shared ones with a
-        proven optimum take 0.1 to 1.4 s, fr-vineyard-857 up to 5 s).
+        proven optimum take 0.1 to 1.4 s, fr-vineyard-857 up to 5 s). It
+        changes when LNS starts, not what either search finds.
     exact_workers : int
         CP-SAT workers on the passage form (``weighted``, ``time``); three
         prove it fastest on two cores (:mod:`aerocover.planners.exact`).
     race_share : float
-        On larger areas, the share of LNS's time spent improving the best
+        On larger areas, the share of LNS's work spent improving the best
         start path of each sweep axis (rows, columns, diagonals) in turn,
         before the best of them goes on alone; 0 goes on from the cheapest
         start at once. The cheapest start is often not the one LNS improves
@@ -110,8 +111,9 @@ class AutoParams:
             raise InputError("race_share must lie in [0, 1)")
 
 
-def default_time_limit(n: int) -> float:
-    """Seconds ``auto`` runs on an area of ``n`` cells without a time limit."""
+def default_work(n: int) -> float:
+    """Work-seconds ``auto`` spends on an area of ``n`` cells where the :class:`Stop` gives none (about its
+    seconds on an idle core)."""
     return float(min(300.0, max(10.0, n / 120.0)))
 
 
@@ -124,8 +126,8 @@ class _CpSat:
     :func:`~aerocover.planners.construct.surrogate_cost`).
     """
 
-    def __init__(self, problem: Problem, hint: np.ndarray, rng: np.random.Generator, limit: float,
-                 target: float | None, workers: int):
+    def __init__(self, problem: Problem, hint: np.ndarray, rng: np.random.Generator, work: float,
+                 deadline: float, target: float | None, workers: int):
         from ortools.sat.python import cp_model
 
         from .exact import add_hint, build_model, configure
@@ -136,7 +138,9 @@ class _CpSat:
         add_hint(problem, self.cm, hint)
         self.solver = cp_model.CpSolver()
         self.core = configure(self.solver, self.cm, workers)  # the core search, which may run beside LNS
-        self.solver.parameters.max_time_in_seconds = float(limit)
+        self.workers = self.solver.parameters.num_workers
+        self.deadline = deadline
+        self.set_work(work)
         self.solver.parameters.random_seed = int(rng.integers(0, 2**31 - 1))
         self.bound = -math.inf  # best proven bound so far
         self.code = None
@@ -155,6 +159,17 @@ class _CpSat:
 
         self._watch = _Watch()
         self.solver.best_bound_callback = self._on_bound
+
+    def set_work(self, work: float) -> None:
+        """End the search after ``work`` of CP-SAT's deterministic time (interleaved, so the same on any machine)."""
+        self.work = float(work)
+        by_work(self.solver, work, self.deadline, self.workers, interleave=not self.core)
+
+    def proved(self) -> bool:
+        """Whether the search has ended with a proven optimum (or the target)."""
+        from ortools.sat.python import cp_model
+
+        return self.error is None and self.code == cp_model.OPTIMAL
 
     def _on_bound(self, value: float) -> None:
         self.bound = max(self.bound, value / self.cm.objective_scale)
@@ -181,9 +196,8 @@ class _CpSat:
         return self.code is not None or self.error is not None
 
     def finish(self) -> None:
-        """Stop the search (where it still runs) and wait for it."""
+        """Wait for the search in the thread to end by its work (or the caller's time limit)."""
         if self._thread is not None:
-            self.solver.StopSearch()
             self._thread.join()
 
     def outcome(self) -> tuple[np.ndarray, str, float | None, float]:
@@ -234,123 +248,125 @@ def plan_auto(
     >>> from aerocover.grid import Grid
     >>> from aerocover.problem import make_problem
     >>> p = make_problem(Grid.from_strings(["....."] * 4), (0, 0), (3, 0))
-    >>> r = plan_auto(p, rng=np.random.default_rng(0), stop=Stop(time_limit=5))
+    >>> r = plan_auto(p, rng=np.random.default_rng(0))
     >>> r.turns, r.status, r.extra["ran"]
     (6, 'optimal', ['construct', 'exact'])
     """
     params = params or AutoParams()
     lns = params.lns or LnsParams()
     stop = stop or Stop()
-    t0 = time.perf_counter()
-    budget = stop.time_limit if stop.time_limit is not None else default_time_limit(problem.n)
-    deadline = t0 + budget
+    work = stop.work if stop.work is not None else default_work(problem.n)
+    deadline = stop.deadline()
     streams = rng.spawn(3)
     ran: list[str] = ["construct"]
     small = problem.n <= params.exact_cells
-    share = 0.02 if small else params.construct_share  # of the budget, for sweep restarts
-    candidates = construct_paths(problem, streams[1], lns.construct,
-                                 deadline=restart_deadline(stop, share * (deadline - time.perf_counter())))
+    share = 0.02 if small else params.construct_share  # of the work, for sweep restarts
+    candidates = construct_paths(problem, streams[1], lns.construct, deadline=deadline, work=share * work)
     start_path = min(candidates, key=lambda p: surrogate_cost(problem, p))
+    left = (1.0 - share) * work
     exact_note = ""
     exact_objective = problem.cost.objective in ("turns", "weighted")
     beside: _CpSat | None = None
+
+    def exact_result(cp: _CpSat, path: np.ndarray, code: str, bound, wall: float, extra: dict) -> Result:
+        if code == "OPTIMAL":
+            what = "proved optimal" if exact_objective else "proved optimal for the flight-time surrogate"
+        elif stop.target is not None and stop.reached(problem.objective(path)):
+            what = "reached the target"
+        else:
+            what = "found the best path"
+        return make_result(
+            problem, path, planner="auto",
+            status="optimal" if code == "OPTIMAL" and exact_objective else "feasible",
+            bound=bound if exact_objective else None, params=params,
+            message=(f"exact CP-SAT {what} in {cp.solver.deterministic_time:.2f} of its deterministic time"
+                     + (", beside LNS" if extra.get("beside") else "")),
+            extra={"ran": ran, "cp_sat_status": code, **extra,
+                   "time_limit_bound": time.perf_counter() >= deadline},
+        )
+
     if small:
         ran.append("exact")
-        left = max(deadline - time.perf_counter(), 0.01)
-        cp = _CpSat(problem, start_path, streams[0], left, stop.target, params.exact_workers)
+        cp = _CpSat(problem, start_path, streams[0], left, deadline, stop.target, params.exact_workers)
         # the core search runs beside LNS for the whole budget, after a head
         # start in which it proves most small areas; not where max_iterations
-        # asks for a reproducible answer, nor on the passage form
+        # asks for a bounded run, nor on the passage form. Each ends by its own
+        # work and neither stops the other, so what they find does not depend
+        # on when either ran.
         if cp.core and stop.max_iterations is None:
             cp.start()
-            cp.wait(min(params.head_start, left))
-            if cp.done():
-                cp.finish()
-            else:
-                beside = cp
+            cp.wait(params.head_start)
+            beside = cp
         else:
-            cp.solver.parameters.max_time_in_seconds = min(params.exact_share * budget, params.exact_time, left)
+            cp.set_work(min(params.exact_share * left, params.exact_time))
             cp.run()
-        if beside is None:
             path, code, bound, wall = cp.outcome()
             if code == "OPTIMAL" or (stop.target is not None and stop.reached(problem.objective(path))):
-                if code == "OPTIMAL":
-                    what = "proved optimal" if exact_objective else "proved optimal for the flight-time surrogate"
-                else:
-                    what = "reached the target"
-                return make_result(
-                    problem, path, planner="auto",
-                    status="optimal" if code == "OPTIMAL" and exact_objective else "feasible",
-                    bound=bound if exact_objective else None, params=params,
-                    message=f"exact CP-SAT {what} in {time.perf_counter() - t0:.2f} s",
-                    extra={"ran": ran, "cp_sat_status": code, "wall_time": wall},
-                )
+                return exact_result(cp, path, code, bound, wall, {})
             if surrogate_cost(problem, path) <= surrogate_cost(problem, start_path):
                 start_path = path
-            exact_note = f"CP-SAT not proven in {cp.solver.parameters.max_time_in_seconds:.3g} s; "
+            left -= cp.work
+            exact_note = f"CP-SAT not proven in {cp.work:.3g} of its deterministic time; "
+    if beside is not None and beside.done():
+        path, code, bound, wall = beside.outcome()
+        if code == "OPTIMAL" or (stop.target is not None and stop.reached(problem.objective(path))):
+            return exact_result(beside, path, code, bound, wall, {})
     target = None
     if stop.target is not None and problem.cost.objective != "time":
         target = stop.target - (problem.cost.k2 if problem.cost.objective == "weighted" else 0.0)
     ran.append("lns")
     enough = None
     if beside is not None:
-        integral = problem.cost.objective == "turns"
+        def enough(cost: float) -> bool:  # LNS's answer is not used once CP-SAT has proved its own
+            return beside.done() and beside.proved()
 
-        def enough(cost: float) -> bool:
-            bound = beside.bound
-            if integral and math.isfinite(bound):
-                bound = math.ceil(bound - 1e-6)
-            return beside.done() or cost <= bound + 1e-6
-
-    if beside is not None:  # CP-SAT's search has the other core
-        lns = replace(lns, parallel=1)
+        lns = replace(lns, parallel=1)  # CP-SAT's search has the other core
     raced, heats = 0, 1  # windows spent on the heats, start paths tried
+    bound_by_time = False
     if not small and stop.max_iterations is None and params.race_share > 0:
         starts = _axis_starts(problem, candidates)
         if len(starts) > 1:
-            each = params.race_share * (deadline - time.perf_counter()) / len(starts)
+            each = params.race_share * left / len(starts)
             finals = []
             for s, child in zip(starts, streams[2].spawn(len(starts))):
-                p, st = improve(problem, s, rng=child, deadline=min(time.perf_counter() + each, deadline),
+                p, st = improve(problem, s, rng=child, work=each, deadline=deadline,
                                 params=lns, target=target, callback=callback)
                 finals.append((surrogate_cost(problem, p), p))
                 raced += st["windows"]
+                bound_by_time |= st["time_limit_bound"]
             start_path = min(finals, key=lambda f: f[0])[1]
             heats = len(starts)
+            left -= params.race_share * left
     try:
-        path, stats = improve(problem, start_path, rng=streams[2], deadline=deadline, params=lns,
+        path, stats = improve(problem, start_path, rng=streams[2], work=left, deadline=deadline, params=lns,
                               target=target, max_windows=stop.max_iterations, callback=callback, enough=enough)
     finally:
         if beside is not None:
             beside.finish()
     stats["windows"] += raced
     stats["heats"] = heats  # start paths LNS tried before going on from the best
-    t, v = stats.pop("trace")
+    stats["time_limit_bound"] = bound_by_time or stats["time_limit_bound"]
+    w, v = stats.pop("trace")
     status = "optimal" if stats["whole"] and exact_objective else "feasible"
     bound = None
     if beside is not None:
         cp_path, code, bound, wall = beside.outcome()
         if not exact_objective:
             bound = None
-        if code == "OPTIMAL" or surrogate_cost(problem, cp_path) < surrogate_cost(problem, path) - 1e-9:
-            what = "proved optimal" if code == "OPTIMAL" and exact_objective else "found the best path"
-            return make_result(
-                problem, cp_path, planner="auto",
-                status="optimal" if code == "OPTIMAL" and exact_objective else "feasible",
-                bound=bound, params=params,
-                message=(f"exact CP-SAT {what} in {time.perf_counter() - t0:.2f} s, "
-                         f"beside LNS ({stats['windows']} windows)"),
-                extra={**stats, "ran": ran, "cp_sat_status": code, "wall_time": wall},
-            )
+        if (code == "OPTIMAL" or (stop.target is not None and stop.reached(problem.objective(cp_path)))
+                or surrogate_cost(problem, cp_path) < surrogate_cost(problem, path) - 1e-9):
+            # LNS may have been stopped once CP-SAT proved: its counts are not part of the answer
+            return exact_result(beside, cp_path, code, bound, wall, {"beside": "lns"})
         if bound is not None and problem.objective(path) <= bound + 1e-6:
             status = "optimal"
         exact_note = "CP-SAT's core search beside; "
+        stats["time_limit_bound"] |= bool(time.perf_counter() >= deadline)
     return make_result(
         problem, path, planner="auto", status=status, params=params, bound=bound,
         history=History(best=v, mean=v),
         message=(exact_note + f"sweep construction + LNS ({stats['windows']} windows, "
                  f"{stats['improved']} improving)"
                  + (", matching CP-SAT's bound" if status == "optimal" and beside is not None else "")),
-        extra={**stats, "ran": ran, "trace_seconds": t.tolist(),
+        extra={**stats, "ran": ran, "trace_windows": w.tolist(),
                "start_cost": surrogate_cost(problem, start_path)},
     )

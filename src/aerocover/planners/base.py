@@ -35,25 +35,41 @@ Callback = Callable[[int, float], None]
 class Stop:
     """When a planner stops: whichever comes first.
 
+    A search ends by the work it has done, so that the same problem, seed
+    and settings give the same path on an idle or a busy machine, with one
+    thread or many. Only ``time_limit`` reads the clock: a cap the caller
+    sets on purpose, and where it ends a search first the result says so
+    (``extra["time_limit_bound"]``), since only then may it depend on the
+    machine.
+
     Parameters
     ----------
     time_limit : float or None
-        Seconds of wall-clock time.
+        Seconds of wall-clock time, at most.
     max_iterations : int or None
-        Iterations, in the planner's own sense (Harmony Search: improvisations).
+        Iterations, in the planner's own sense (Harmony Search: improvisations;
+        LNS: windows).
     target : float or None
         Stop as soon as the objective is at most this value.
+    work : float or None
+        The search's work budget in work-seconds: CP-SAT's deterministic
+        time, and for the other searches counts of steps sized to about a
+        second of one core each. ``None``: the planner's default for the
+        problem's size.
     """
 
     time_limit: float | None = None
     max_iterations: int | None = None
     target: float | None = None
+    work: float | None = None
 
     def __post_init__(self) -> None:
         if self.time_limit is not None and not self.time_limit > 0:
             raise InputError(f"time limit must be positive seconds, not {self.time_limit!r}")
         if self.max_iterations is not None and self.max_iterations < 0:
             raise InputError(f"max iterations must be >= 0, not {self.max_iterations!r}")
+        if self.work is not None and not self.work > 0:
+            raise InputError(f"work must be positive work-seconds, not {self.work!r}")
 
     def deadline(self, started: float | None = None) -> float:
         """``time.perf_counter()`` value at which to stop (``inf`` without a limit)."""

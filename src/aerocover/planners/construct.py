@@ -42,7 +42,7 @@ from ..grid import DIRECTIONS
 from ..problem import Problem, diagnose
 from . import register
 from .base import Result, Stop, make_result
-from ..stopping import solving
+from ..stopping import by_work, solving
 
 #: Sweep axes as a direction code: rows (E-W), columns (N-S), the diagonals.
 AXES_8 = (0, 2, 1, 3)
@@ -63,7 +63,7 @@ class ConstructParams:
         Tie-breaks change the whole sweep: on nl-arable-5m, 20 restarts of
         the column sweep range from 325 to over 900 turns (median 652), so
         every sweep that gets through keeps restarting until ``attempts``
-        or the time budget is spent, and the best path is kept. (An attempt
+        or the work budget is spent, and the best path is kept. (An attempt
         that succeeds needs about ``n`` steps; one that does not rarely
         recovers by backtracking, so restarts beat a larger step budget.)
     restarts : int or None
@@ -76,9 +76,12 @@ class ConstructParams:
         Moves plus undos one attempt may take; ``None`` means ``2 n + 2000``.
     cp_sat_cells : int
         On areas up to this many cells, CP-SAT decides when every sweep fails.
-    time_budget : float
-        Seconds after which no new attempt starts once a path is found (or
-        the :class:`~aerocover.planners.Stop`'s time limit, if shorter).
+    work : float
+        Work-seconds after which no new attempt starts once a path is found:
+        the sweeps' moves, undos and the cells their connectivity checks
+        visit, counted in units of :data:`SWEEP_WORK_PER_SECOND` (so that
+        the same paths come on any machine; a
+        :class:`~aerocover.planners.Stop`'s time limit may end them sooner).
     """
 
     axes: tuple[int, ...] | None = None
@@ -87,7 +90,7 @@ class ConstructParams:
     give_up: int = 3
     max_steps: int | None = None
     cp_sat_cells: int = 400
-    time_budget: float = 5.0
+    work: float = 5.0
 
     def __post_init__(self) -> None:
         if self.axes is not None and not all(a in (0, 1, 2, 3) for a in self.axes):
@@ -98,8 +101,8 @@ class ConstructParams:
             raise InputError(f"restarts must be >= 0, not {self.restarts!r}")
         if self.give_up < 1:
             raise InputError(f"give_up must be >= 1, not {self.give_up!r}")
-        if not self.time_budget > 0:
-            raise InputError(f"time_budget must be positive, not {self.time_budget!r}")
+        if not self.work > 0:
+            raise InputError(f"work must be positive, not {self.work!r}")
         if self.max_steps is not None and self.max_steps < 1:
             raise InputError(f"max_steps must be positive, not {self.max_steps!r}")
 
@@ -199,7 +202,11 @@ def _neck_ok(nb, visited, w, u, end, size, queue, mark, stamp):
 
 @njit
 def _sweep_dfs(nb, ring, conn8, start, end, axis, first_sign, noise, max_steps):
-    """Depth-first sweep with pruning; returns ``(path, steps)``, path empty on failure.
+    """Depth-first sweep with pruning; returns ``(path, work)``, path empty on failure.
+
+    ``work`` counts the cells set up, the moves and undos, and the cells the
+    connectivity checks visited: a measure of the time taken that does not
+    depend on the machine.
 
     ``axis`` is the sweep's direction code (its reverse is the other sweep
     direction); ``first_sign`` +1 prefers ``axis`` on the first move along
@@ -223,6 +230,7 @@ def _sweep_dfs(nb, ring, conn8, start, end, axis, first_sign, noise, max_steps):
     keys = np.empty(8, dtype=np.float64)
     stamp = 0
     opp_axis = (axis + 4) % 8
+    work = n
 
     path[0] = start
     visited[start] = True
@@ -235,10 +243,10 @@ def _sweep_dfs(nb, ring, conn8, start, end, axis, first_sign, noise, max_steps):
     k = 0
     steps = 0
     if n == 1:
-        return path, 0
+        return path, work
     while True:
         if steps > max_steps:
-            return np.empty(0, dtype=np.int64), steps
+            return np.empty(0, dtype=np.int64), work + steps
         c = path[k]
         if ncand[k] < 0:
             # fresh node: rank the candidate moves
@@ -318,6 +326,7 @@ def _sweep_dfs(nb, ring, conn8, start, end, axis, first_sign, noise, max_steps):
                 if ok and _splits(u, ring, visited, conn8, -1):
                     stamp += 1
                     ok = _reach(nb, visited, end, -1, -1, queue, mark, stamp) == remaining
+                    work += remaining
                 # cells beside u that just became necks of the region
                 for d in range(8):
                     if not ok:
@@ -327,6 +336,7 @@ def _sweep_dfs(nb, ring, conn8, start, end, axis, first_sign, noise, max_steps):
                         continue
                     stamp += 2
                     ok = _neck_ok(nb, visited, w, u, end, remaining + 1, queue, mark, stamp)
+                    work += remaining
             if ok:
                 k += 1
                 path[k] = u
@@ -338,7 +348,7 @@ def _sweep_dfs(nb, ring, conn8, start, end, axis, first_sign, noise, max_steps):
                         du = d
                 lastaxis[k] = du if (du == axis or du == opp_axis) else lastaxis[k - 1]
                 if k == n - 1:
-                    return path, steps
+                    return path, work + steps
                 advanced = True
                 break
             visited[u] = False
@@ -350,7 +360,7 @@ def _sweep_dfs(nb, ring, conn8, start, end, axis, first_sign, noise, max_steps):
             continue
         # no candidate left: undo the head
         if k == 0:
-            return np.empty(0, dtype=np.int64), steps
+            return np.empty(0, dtype=np.int64), work + steps
         steps += 1
         visited[c] = False
         for d in range(8):
@@ -360,13 +370,9 @@ def _sweep_dfs(nb, ring, conn8, start, end, axis, first_sign, noise, max_steps):
         k -= 1
 
 
-def restart_deadline(stop: Stop, seconds: float) -> float:
-    """When the constructor's restarts end: after ``seconds``, unless ``stop``
-    bounds iterations (the run is then to be reproducible, and only
-    :attr:`ConstructParams.attempts` ends the restarts)."""
-    if stop.max_iterations is not None:
-        return float("inf")
-    return time.perf_counter() + max(seconds, 0.0)
+#: Units of :func:`_sweep_dfs`'s work in one work-second (measured: 1.2e6 to 2.9e6 a second on one core of
+#: the benchmark machine, on big-blocks-997, big-star-2498 and nl-arable-5m).
+SWEEP_WORK_PER_SECOND = 2.0e6
 
 
 def surrogate_cost(problem: Problem, path: np.ndarray) -> float:
@@ -388,6 +394,10 @@ def surrogate_cost(problem: Problem, path: np.ndarray) -> float:
     return float(mw[codes].sum() + tw[steps].sum())
 
 
+#: CP-SAT's deterministic time for any path where every sweep failed.
+CP_SAT_PATH_WORK = 30.0
+
+
 def _cp_sat_path(problem: Problem, deadline: float) -> np.ndarray | None:
     """Any coverage path by CP-SAT (small areas where the sweeps all failed)."""
     from ortools.sat.python import cp_model
@@ -397,8 +407,7 @@ def _cp_sat_path(problem: Problem, deadline: float) -> np.ndarray | None:
     cm = build_model(problem)
     cm.model.ClearObjective()
     solver = cp_model.CpSolver()
-    solver.parameters.num_workers = 8
-    solver.parameters.max_time_in_seconds = max(1.0, min(30.0, deadline - time.perf_counter()))
+    by_work(solver, CP_SAT_PATH_WORK, deadline, workers=8)
     with solving(solver):
         code = solver.Solve(cm.model)
     if code == cp_model.INFEASIBLE:
@@ -409,18 +418,18 @@ def _cp_sat_path(problem: Problem, deadline: float) -> np.ndarray | None:
 
 
 def construct_paths(problem: Problem, rng: np.random.Generator, params: ConstructParams | None = None,
-                    deadline: float = float("inf")) -> list[np.ndarray]:
+                    deadline: float = float("inf"), work: float | None = None) -> list[np.ndarray]:
     """The distinct coverage paths the sweep attempts found, best surrogate cost first.
 
     Each axis and sweep sense is tried first with ties broken by direction
     code, then with random tie-breaks (one child stream each), round after
     round, until ``params.attempts`` rounds are spent or, once a path is
-    found, ``deadline`` has passed. The deadline makes the set of paths
-    depend on the machine's speed; callers that promise a reproducible
-    result (a :class:`~aerocover.planners.Stop` with ``max_iterations``)
-    pass none (:func:`restart_deadline`). Raises :class:`NoPathError`
-    with the reason where :func:`diagnose` finds one; on areas of up to
-    ``params.cp_sat_cells`` cells where every attempt failed, CP-SAT decides.
+    found, ``work`` work-seconds (``params.work`` if ``None``) of sweeping
+    are done, or ``deadline`` (``time.perf_counter``; a caller's time
+    limit, the only thing here that depends on the machine) has passed.
+    Raises :class:`NoPathError` with the reason where :func:`diagnose` finds
+    one; on areas of up to ``params.cp_sat_cells`` cells where every attempt
+    failed, CP-SAT decides.
     """
     params = params or ConstructParams()
     reason = diagnose(problem)
@@ -440,12 +449,18 @@ def construct_paths(problem: Problem, rng: np.random.Generator, params: Construc
     # each axis from the take-off cell, and from the landing cell with the path reversed
     variants = [(a, rev) for a in axes for rev in (False, True)]
     streams = rng.spawn(len(variants))
+    budget = (params.work if work is None else work) * SWEEP_WORK_PER_SECOND
+    spent = 0
+
+    def enough() -> bool:
+        return bool(found) and (spent >= budget or time.perf_counter() > deadline)
+
     found: dict[bytes, tuple[float, int, np.ndarray]] = {}
     wins = np.zeros(len(variants), dtype=np.int64)
     tries = np.zeros(len(variants), dtype=np.int64)
     for round_ in range(1 + params.attempts):
         for i, (axis, rev) in enumerate(variants):
-            if found and time.perf_counter() > deadline:
+            if enough():
                 break
             if found and wins[i] == 0 and tries[i] >= params.give_up:
                 continue  # this sweep does not get through here; the others do
@@ -453,7 +468,8 @@ def construct_paths(problem: Problem, rng: np.random.Generator, params: Construc
                 continue
             noise = streams[i].random(n) if round_ > 0 else np.zeros(n)
             a, b = (problem.end, problem.start) if rev else (problem.start, problem.end)
-            path, _ = _sweep_dfs(nb, ring, conn8, a, b, axis, 1, noise, max_steps)
+            path, took = _sweep_dfs(nb, ring, conn8, a, b, axis, 1, noise, max_steps)
+            spent += took
             tries[i] += 1
             if len(path) == n:
                 if rev:
@@ -462,7 +478,7 @@ def construct_paths(problem: Problem, rng: np.random.Generator, params: Construc
                 key = path.tobytes()
                 if key not in found:
                     found[key] = (surrogate_cost(problem, path), i, path)
-        if found and time.perf_counter() > deadline:
+        if enough():
             break
     paths = sorted(found.values(), key=lambda t: (t[0], t[1]))
     if not paths and n <= params.cp_sat_cells:
@@ -497,8 +513,7 @@ def plan_construct(
     """
     params = params or ConstructParams()
     stop = stop or Stop()
-    deadline = min(stop.deadline(), restart_deadline(stop, params.time_budget))
-    paths = construct_paths(problem, rng, params, deadline=deadline)
+    paths = construct_paths(problem, rng, params, deadline=stop.deadline(), work=stop.work)
     if callback is not None:
         callback(0, problem.objective(paths[0]))
     return make_result(

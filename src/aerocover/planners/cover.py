@@ -48,20 +48,27 @@ class CoverParams:
 
     Parameters
     ----------
-    time_limit : float
-        Seconds, used when the :class:`~aerocover.planners.Stop` has none.
+    work : float
+        Work-seconds, used when the :class:`~aerocover.planners.Stop` gives
+        none: each integer programme may explore :data:`NODES_PER_SECOND`
+        branch-and-bound nodes a work-second (HiGHS is deterministic under a
+        node limit, not under a time limit).
     max_rounds : int
         Re-solves with new cuts before giving up.
     """
 
-    time_limit: float = 30.0
+    work: float = 30.0
     max_rounds: int = 50
 
     def __post_init__(self) -> None:
-        if not self.time_limit > 0:
-            raise InputError(f"time_limit must be positive, not {self.time_limit!r}")
+        if not self.work > 0:
+            raise InputError(f"work must be positive, not {self.work!r}")
         if self.max_rounds < 1:
             raise InputError(f"max_rounds must be at least 1, not {self.max_rounds!r}")
+
+
+#: Branch-and-bound nodes of one integer programme in a work-second.
+NODES_PER_SECOND = 200
 
 
 @dataclass(frozen=True)
@@ -73,6 +80,7 @@ class CoverOutcome:
     rounds: int
     cuts: int
     seconds: float
+    timed_out: bool = False
 
     def objective_bound(self, problem: Problem) -> float | None:
         """The bound in the objective's units: turns rounded up, J with K2, none for ``time``."""
@@ -142,8 +150,13 @@ def _cut(problem: Problem, prog, inside: np.ndarray) -> tuple[sparse.csr_matrix,
     return sparse.csr_matrix(row), 2.0 - ends
 
 
-def solve_cover(problem: Problem, deadline: float, max_rounds: int = 50, upper: float | None = None) -> CoverOutcome:
-    """Solve the cycle-cover programme with subtour cuts until one path or ``deadline``.
+def solve_cover(problem: Problem, deadline: float = float("inf"), max_rounds: int = 50, upper: float | None = None,
+                work: float = 30.0) -> CoverOutcome:
+    """Solve the cycle-cover programme with subtour cuts until one path, ``max_rounds`` or ``deadline``.
+
+    Each programme may explore ``work`` x :data:`NODES_PER_SECOND` nodes;
+    ``deadline`` (``time.perf_counter``, a caller's time limit) caps the
+    wall clock.
 
     ``upper``, the turns of a known path, lets HiGHS stop each programme
     once its gap is below one turn (turn counts are integers, so the answer
@@ -157,14 +170,18 @@ def solve_cover(problem: Problem, deadline: float, max_rounds: int = 50, upper: 
     cuts: list[sparse.csr_matrix] = []
     need: list[float] = []
     bound = None
+    timed_out = False
     for rounds in range(1, max_rounds + 1):
         left = deadline - time.perf_counter()
         if left <= 0.01:
+            timed_out = True
             break
         constraints = [LinearConstraint(prog.a, prog.b, prog.b)]
         if cuts:
             constraints.append(LinearConstraint(sparse.vstack(cuts).tocsr(), lb=np.array(need), ub=np.inf))
-        options = {"time_limit": left, "disp": False}
+        options = {"node_limit": max(int(work * NODES_PER_SECOND), 10), "disp": False}
+        if math.isfinite(left):
+            options["time_limit"] = left
         if upper is not None and problem.cost.objective == "turns":
             options["mip_rel_gap"] = 0.9 / max(float(upper), 1.0)
         res = milp(c, constraints=constraints, integrality=np.ones(len(c)), bounds=Bounds(0, 1), options=options)
@@ -182,7 +199,7 @@ def solve_cover(problem: Problem, deadline: float, max_rounds: int = 50, upper: 
         chosen = res.x > 0.5
         label, count = _parts(problem, prog, chosen)
         if count == 1:
-            return CoverOutcome(_walk(problem, prog, chosen), bound, rounds, len(cuts), time.perf_counter() - t0)
+            return CoverOutcome(_walk(problem, prog, chosen), bound, rounds, len(cuts), time.perf_counter() - t0, False)
         for part in range(count):
             inside = label == part
             if inside[problem.start] and inside[problem.end]:
@@ -190,7 +207,8 @@ def solve_cover(problem: Problem, deadline: float, max_rounds: int = 50, upper: 
             row, rhs = _cut(problem, prog, inside)
             cuts.append(row)
             need.append(rhs)
-    return CoverOutcome(None, bound, rounds, len(cuts), time.perf_counter() - t0)
+    timed_out |= time.perf_counter() >= deadline
+    return CoverOutcome(None, bound, rounds, len(cuts), time.perf_counter() - t0, timed_out)
 
 
 @register("cover")
@@ -223,14 +241,15 @@ def plan_cover(
     t0 = time.perf_counter()
     if problem.n == 1:
         return make_result(problem, [problem.start], planner="cover", status="optimal", bound=0.0, params=params)
-    deadline = t0 + float(stop.time_limit or params.time_limit)
+    deadline = stop.deadline(t0)
     from .construct import construct_paths
 
-    fallback = construct_paths(problem, rng, deadline=time.perf_counter())[0]
-    out = solve_cover(problem, deadline, params.max_rounds, upper=problem.evaluate(fallback).turns)
+    fallback = construct_paths(problem, rng, work=0.0)[0]  # the first path found
+    out = solve_cover(problem, deadline, params.max_rounds, upper=problem.evaluate(fallback).turns,
+                      work=stop.work if stop.work is not None else params.work)
     exact_objective = problem.cost.objective in ("turns", "weighted")
     bound = out.objective_bound(problem)
-    extra = {"rounds": out.rounds, "cuts": out.cuts, "seconds": out.seconds}
+    extra = {"rounds": out.rounds, "cuts": out.cuts, "seconds": out.seconds, "time_limit_bound": out.timed_out}
     if out.path is not None:
         if callback is not None:
             callback(0, problem.objective(out.path))
@@ -239,5 +258,5 @@ def plan_cover(
                            bound=bound, params=params, extra=extra,
                            message=f"{what} after {out.rounds} integer programmes and {out.cuts} subtour cuts")
     return make_result(problem, fallback, planner="cover", status="feasible", bound=bound, params=params, extra=extra,
-                       message=(f"subtour cuts not closed in {out.seconds:.3g} s ({out.rounds} rounds); "
+                       message=(f"subtour cuts not closed in {out.rounds} rounds; "
                                 "the sweep constructor's path"))

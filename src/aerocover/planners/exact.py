@@ -59,7 +59,7 @@ from ..grid import move_codes
 from ..problem import Problem
 from . import register
 from .base import Callback, Result, Stop, make_result
-from ..stopping import solving
+from ..stopping import by_work, solving
 
 #: How many integer units one unit of objective is worth in the model.
 SCALE = 1000
@@ -85,8 +85,11 @@ class ExactParams:
         blocks-150 50 turns and big-blocks-997 204, where the passage form
         with three workers had 44 and 188; ``auto`` runs LNS beside it for
         that reason).
-    time_limit : float
-        Seconds, used when the :class:`~aerocover.planners.Stop` has none.
+    work : float
+        CP-SAT's deterministic time (about seconds on one core), used when
+        the :class:`~aerocover.planners.Stop` gives none. Several workers
+        run CP-SAT's interleaved search, so that a seed and ``num_workers``
+        give the same answer on any machine.
     hint : bool
         Start the search from the sweep constructor's best first-round path
         (:mod:`aerocover.planners.construct`) where it finds one.
@@ -96,15 +99,15 @@ class ExactParams:
 
     num_workers: int = 3
     core_search: bool = True
-    time_limit: float = 60.0
+    work: float = 60.0
     hint: bool = True
     log: bool = False
 
     def __post_init__(self) -> None:
         if self.num_workers < 1:
             raise InputError("num_workers must be at least 1")
-        if not self.time_limit > 0:
-            raise InputError("the time limit must be positive")
+        if not self.work > 0:
+            raise InputError("the work budget must be positive")
 
 
 @dataclass
@@ -468,9 +471,9 @@ def plan_exact(
 
     Status ``optimal`` means proven optimal for ``turns`` or ``weighted``;
     ``bound`` is then CP-SAT's proven lower bound on that objective. The
-    random generator seeds CP-SAT, so a seed gives the same search (with
-    several workers CP-SAT is deterministic only under the same time limit
-    when it proves optimality; its answer is then equally good).
+    random generator seeds CP-SAT, and the search ends by its deterministic
+    time (``stop.work``, else ``params.work``), so a seed gives the same
+    search on any machine; ``stop.time_limit`` caps its wall clock.
 
     Examples
     --------
@@ -494,8 +497,9 @@ def plan_exact(
             if e.proven:
                 raise
     solver = cp_model.CpSolver()
-    configure(solver, cm, params.num_workers, params.core_search)
-    solver.parameters.max_time_in_seconds = float(stop.time_limit or params.time_limit)
+    core = configure(solver, cm, params.num_workers, params.core_search)
+    by_work(solver, stop.work if stop.work is not None else params.work, stop.deadline(),
+            solver.parameters.num_workers, interleave=not core)
     solver.parameters.random_seed = int(rng.integers(0, 2**31 - 1))
     solver.parameters.log_search_progress = params.log
     # the model leaves out the paper's constant K2, which the reported J includes
@@ -507,7 +511,8 @@ def plan_exact(
         raise NoPathError(INFEASIBLE_REASON, proven=True)
     if code not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
         raise NoPathError(
-            f"CP-SAT found no coverage path within {solver.parameters.max_time_in_seconds:g} s", proven=False
+            f"CP-SAT found no coverage path within {solver.parameters.max_deterministic_time:g} of its"
+            " deterministic time" + (f" and {stop.time_limit:g} s" if stop.time_limit else ""), proven=False
         )
     path = read_path(problem, cm, solver)
     exact_objective = problem.cost.objective in ("turns", "weighted")
@@ -518,7 +523,7 @@ def plan_exact(
         message = (
             "proven optimal for the long-leg flight-time surrogate"
             if code == cp_model.OPTIMAL
-            else "best found for the flight-time surrogate within the time limit"
+            else "best found for the flight-time surrogate within the work budget"
         )
     return make_result(
         problem,
@@ -528,5 +533,6 @@ def plan_exact(
         bound=bound,
         params=params,
         message=message,
-        extra={"cp_sat_status": solver.StatusName(code), "wall_time": solver.WallTime()},
+        extra={"cp_sat_status": solver.StatusName(code), "deterministic_time": solver.deterministic_time,
+               "time_limit_bound": stop.time_limit is not None and solver.wall_time >= 0.99 * stop.time_limit},
     )

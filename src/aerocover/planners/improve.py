@@ -24,11 +24,15 @@ the old one when it is no worse (sideways moves let the search drift off
 plateaus; the model itself forbids worse). Windows are rectangles of random
 aspect ratio, centred on turning cells two times in three; their size grows
 while CP-SAT proves windows optimal quickly and shrinks when it does not.
-Two windows on disjoint cells are solved at once, each in its own thread;
-an answer that arrives after the other window changed the path is re-linked
-into the new path (:func:`resplice`) and kept only if that is still one
-path (measured, 25 s from the same start: 659 windows instead of 333 on
-big-holes-5001, 376 turns instead of 395).
+Windows are drawn in rounds of two on disjoint cells and solved at once,
+each in its own thread; the answers are applied in the order the windows
+were drawn, the second re-linked into the path the first changed
+(:func:`resplice`) and kept only if that is still one path (measured with
+answers applied as they came, 25 s from the same start: 659 windows
+instead of 333 on big-holes-5001, 376 turns instead of 395). The search
+ends by its work: each window's CP-SAT deterministic time plus a fixed
+cost of building it, so that a seed gives the same path on any machine,
+busy or idle, with one thread or two.
 Every reported cost comes from :func:`~aerocover.cost.evaluate`.
 
 Shaw (1998), "Using constraint programming and local search methods to solve
@@ -42,7 +46,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,9 +57,9 @@ from ..errors import InputError
 from ..problem import Problem
 from . import register
 from .base import Callback, History, Result, Stop, make_result
-from .construct import ConstructParams, construct_paths, restart_deadline, surrogate_cost
+from .construct import ConstructParams, construct_paths, surrogate_cost
 from .exact import FREE, NO_HEADING, SCALE, circuit_with_turns, heading_change, hint_path
-from ..stopping import solving, threads
+from ..stopping import by_work, solving, threads
 
 
 
@@ -65,8 +69,10 @@ class LnsParams:
 
     Parameters
     ----------
-    time_limit : float
-        Seconds, used when the :class:`~aerocover.planners.Stop` has none.
+    work : float
+        Work-seconds of :func:`plan_lns` where the :class:`~aerocover.planners.Stop`
+        gives none: the windows' deterministic time plus
+        :data:`WINDOW_WORK` each.
     window : int
         Initial side of the square window, in cells.
     min_window, max_window : int
@@ -92,19 +98,19 @@ class LnsParams:
     turn_bias : float
         Share of windows centred on a turning cell (the rest: any cell).
     parallel : int
-        Windows in flight at once, each solved in its own thread (CP-SAT
-        releases the interpreter while it searches) on cells disjoint from
-        the others'; an answer is applied when it arrives, and kept only if
-        it still makes one path with the answers applied since its window
-        was drawn (:func:`resplice`). Under ``max_windows`` (a reproducible
-        run) one window at a time.
+        Windows drawn in each round, on disjoint cells, solved at once each
+        in its own thread (CP-SAT releases the interpreter while it
+        searches; :func:`aerocover.stopping.set_threads` may run them one
+        after the other, with the same answers) and applied in the order
+        drawn, each kept only if it still makes one path with those applied
+        before it (:func:`resplice`).
     whole_cells : int
         Areas up to this many cells are solved as one window (exactly).
     construct : ConstructParams or None
         Settings of the constructor that gives the first path.
     """
 
-    time_limit: float = 30.0
+    work: float = 30.0
     window: int = 5
     min_window: int = 4
     max_window: int = 8
@@ -117,8 +123,8 @@ class LnsParams:
     construct: ConstructParams | None = None
 
     def __post_init__(self) -> None:
-        if not self.time_limit > 0:
-            raise InputError(f"time_limit must be positive, not {self.time_limit!r}")
+        if not self.work > 0:
+            raise InputError(f"work must be positive, not {self.work!r}")
         if not 2 <= self.min_window <= self.window <= self.max_window:
             raise InputError("window sizes must satisfy 2 <= min_window <= window <= max_window")
         if not (self.window_time > 0 and self.window_cap > 0):
@@ -280,31 +286,40 @@ def resplice(path: np.ndarray, win: _Window, solver: cp_model.CpSolver) -> np.nd
     return out if len(out) else None
 
 
+#: Work-seconds a window costs beyond CP-SAT's deterministic time: building its model and splicing its answer
+#: (measured: 0.02 to 0.04 s of wall clock a window on windows of 16 to 64 cells).
+WINDOW_WORK = 0.03
+
+#: CP-SAT workers (interleaved) on an area small enough to be one window.
+WHOLE_WORKERS = 4
+
+
 def improve(
     problem: Problem,
     path: np.ndarray,
     *,
     rng: np.random.Generator,
-    deadline: float,
+    work: float = math.inf,
+    deadline: float = math.inf,
     params: LnsParams | None = None,
     target: float | None = None,
     max_windows: int | None = None,
     callback: Callback | None = None,
     enough: Callable[[float], bool] | None = None,
 ) -> tuple[np.ndarray, dict]:
-    """Improve ``path`` by window re-solves until ``deadline`` (``time.perf_counter``).
+    """Improve ``path`` by window re-solves until ``work`` work-seconds are spent.
 
     Stops early after ``max_windows`` windows, once the surrogate cost is
-    at most ``target``, or once ``enough`` (called with the best surrogate
-    cost before each window) says so. Windows are solved with a
-    deterministic time limit in CP-SAT's interleaved search, one at a time
-    under ``max_windows``, so that a seed and ``max_windows`` give the same
-    path on any machine; under a wall-clock deadline ``params.parallel`` of
-    them are in flight at once, and the number of windows, and so the path,
-    depends on the machine's speed and load.
+    at most ``target``, once ``enough`` (called with the best surrogate cost
+    before each round) says so, or at ``deadline`` (``time.perf_counter``; a
+    caller's time limit, the one thing here that depends on the machine:
+    ``stats["time_limit_bound"]`` says whether it ended the search). Every
+    window ends by CP-SAT's deterministic time, and the windows of a round
+    are applied in the order drawn, so that a seed and ``work`` give the
+    same path on any machine.
 
     Returns the best path and statistics (windows tried, improved, proven,
-    final window side, surrogate cost history).
+    work spent, final window side, surrogate cost history by window).
     """
     params = params or LnsParams()
     grid = problem.grid
@@ -312,27 +327,21 @@ def improve(
     best = np.asarray(path, dtype=np.int64).copy()
     best_cost = surrogate_cost(problem, best)
     side = params.window
-    stats = {"windows": 0, "improved": 0, "proven": 0, "whole": False}
-    trace_t = [0.0]
+    stats = {"windows": 0, "improved": 0, "proven": 0, "whole": False, "work": 0.0, "time_limit_bound": False}
+    trace_w = [0]
     trace_v = [best_cost]
-    t0 = time.perf_counter()
     whole = grid.n <= params.whole_cells
     seed_stream = rng.spawn(1)[0]
-    # windows in flight at once; one where a reproducible run is asked for
-    flight = 1 if whole or max_windows is not None else threads(params.parallel)
-    pool = ThreadPoolExecutor(flight) if flight > 1 else None
+    per_round = 1 if whole else params.parallel
+    pool = ThreadPoolExecutor(threads(per_round)) if threads(per_round) > 1 else None
 
-    def solve_window(base: np.ndarray, moves: np.ndarray, inside: np.ndarray, seed: int, left: float):
+    def solve_window(base: np.ndarray, moves: np.ndarray, inside: np.ndarray, seed: int):
         win = window_model(problem, base, moves, inside)
         solver = cp_model.CpSolver()
         if whole:
-            solver.parameters.max_time_in_seconds = left
-            solver.parameters.num_workers = 8
+            by_work(solver, max(work - stats["work"], 0.05), deadline, workers=WHOLE_WORKERS)
         else:
-            solver.parameters.max_deterministic_time = params.window_cap
-            solver.parameters.max_time_in_seconds = min(3 * params.window_cap, left)
-            solver.parameters.num_workers = params.num_workers
-            solver.parameters.interleave_search = params.num_workers > 1
+            by_work(solver, params.window_cap, deadline, workers=params.num_workers)
             # presolve costs more than it saves on windows this small (measured:
             # 36-cell windows proven in 0.17 s without it, 1.2 s with it)
             solver.parameters.cp_model_presolve = False
@@ -341,44 +350,46 @@ def improve(
             return base, win, solver, solver.Solve(win.model)
 
     def stopping() -> bool:
-        return (time.perf_counter() >= deadline
+        if time.perf_counter() >= deadline:
+            stats["time_limit_bound"] = True
+            return True
+        return (stats["work"] >= work
                 or (target is not None and best_cost <= target + 1e-9)
                 or (enough is not None and enough(best_cost))
-                or (max_windows is not None and stats["windows"] + len(running) >= max_windows)
+                or (max_windows is not None and stats["windows"] >= max_windows)
                 or stats["whole"])
 
-    running: dict[Future, np.ndarray] = {}  # window in flight -> its cells
     moves = _directions(nb, best)  # of the best path, kept with it
     try:
-        while True:
-            while len(running) < flight and not stopping():
+        while not stopping():
+            drawn: list[np.ndarray] = []
+            tries = 0
+            while len(drawn) < per_round and tries < 4 * per_round:
+                if max_windows is not None and stats["windows"] + len(drawn) >= max_windows:
+                    break
+                tries += 1
                 if whole:
                     inside = np.ones(grid.n, dtype=bool)
                 else:
                     inside = _window_at(rng, grid, best, moves, side, params.turn_bias)
                     if inside.sum() < 4:
                         continue
-                    # windows in flight are disjoint, so each answer can be applied after the others
-                    if any((inside & other).any() for other in running.values()):
+                    # the windows of a round are disjoint, so each answer can be applied after the others
+                    if any((inside & other).any() for other in drawn):
                         break
-                left = deadline - time.perf_counter()
-                if left <= 0.01:
-                    break
-                seed = int(seed_stream.integers(0, 2**31 - 1))
-                if pool is None:
-                    job: Future = Future()
-                    job.set_result(solve_window(best, moves, inside, seed, left))
-                else:
-                    job = pool.submit(solve_window, best, moves, inside, seed, left)
-                running[job] = inside
-            if not running:
-                break
-            finished, _ = wait(list(running), return_when=FIRST_COMPLETED)
-            for job in finished:
-                del running[job]
-                base, win, solver, code = job.result()
+                drawn.append(inside)
+            if not drawn:
+                stats["work"] += WINDOW_WORK  # a round that drew nothing still counts, so the search ends
+                continue
+            seeds = [int(seed_stream.integers(0, 2**31 - 1)) for _ in drawn]
+            if pool is None:
+                answers = [solve_window(best, moves, inside, seed) for inside, seed in zip(drawn, seeds)]
+            else:
+                answers = list(pool.map(lambda a: solve_window(best, moves, *a), zip(drawn, seeds)))
+            for base, win, solver, code in answers:  # in the order drawn
                 took = solver.deterministic_time  # not the wall clock, so that a seed gives the same windows anywhere
                 stats["windows"] += 1
+                stats["work"] += took + WINDOW_WORK
                 if code == cp_model.OPTIMAL:
                     stats["proven"] += 1
                 if not whole:
@@ -395,7 +406,7 @@ def improve(
                 if cost <= best_cost + 1e-9:
                     if cost < best_cost - 1e-9:
                         stats["improved"] += 1
-                        trace_t.append(time.perf_counter() - t0)
+                        trace_w.append(stats["windows"])
                         trace_v.append(cost)
                         if callback is not None:
                             callback(stats["windows"], cost)
@@ -407,7 +418,7 @@ def improve(
         if pool is not None:
             pool.shutdown(wait=True, cancel_futures=True)
     stats["side"] = side
-    stats["trace"] = (np.asarray(trace_t), np.asarray(trace_v))
+    stats["trace"] = (np.asarray(trace_w), np.asarray(trace_v))
     return best, stats
 
 
@@ -420,10 +431,11 @@ def plan_lns(
     stop: Stop | None = None,
     callback: Callback | None = None,
 ) -> Result:
-    """The constructor's best path, then :func:`improve` until the time limit.
+    """The constructor's best path, then :func:`improve` until its work is spent.
 
-    ``stop.max_iterations`` bounds the number of windows (and makes the run
-    reproducible across machines); ``stop.target`` ends it early.
+    ``stop.work`` (else ``params.work``) is the work budget, ``stop.max_iterations``
+    bounds the number of windows; ``stop.target`` and ``stop.time_limit``
+    end it early.
 
     Status ``optimal`` only where one window held the whole area and CP-SAT
     proved it for an exact objective (``turns`` or ``weighted``).
@@ -438,12 +450,11 @@ def plan_lns(
     """
     params = params or LnsParams()
     stop = stop or Stop()
-    t0 = time.perf_counter()
-    deadline = stop.deadline(t0) if stop.time_limit is not None else t0 + params.time_limit
+    deadline = stop.deadline()
+    work = stop.work if stop.work is not None else params.work
     streams = rng.spawn(2)
-    # the constructor may spend a tenth of the time on more sweep variants
-    paths = construct_paths(problem, streams[0], params.construct,
-                            deadline=restart_deadline(stop, 0.1 * (deadline - t0)))
+    # the constructor may spend a tenth of the work on more sweep variants
+    paths = construct_paths(problem, streams[0], params.construct, deadline=deadline, work=0.1 * work)
     target = None
     if stop.target is not None:
         target = stop.target  # the surrogate equals the objective for turns (and weighted up to K2)
@@ -451,7 +462,7 @@ def plan_lns(
             target -= problem.cost.k2
         elif problem.cost.objective == "time":
             target = None
-    path, stats = improve(problem, paths[0], rng=streams[1], deadline=deadline, params=params,
+    path, stats = improve(problem, paths[0], rng=streams[1], work=0.9 * work, deadline=deadline, params=params,
                           target=target, max_windows=stop.max_iterations, callback=callback)
     exact = problem.cost.objective in ("turns", "weighted")
     status = "optimal" if stats["whole"] and exact else "feasible"
@@ -461,5 +472,5 @@ def plan_lns(
         problem, path, planner="lns", status=status, params=params,
         history=History(best=v, mean=v),
         message=f"sweep construction + LNS: {stats['windows']} windows, {stats['improved']} improving",
-        extra={**stats, "trace_seconds": t.tolist()},
+        extra={**stats, "trace_windows": t.tolist()},
     )

@@ -40,18 +40,25 @@ class WavefrontParams:
 
     Parameters
     ----------
-    time_limit : float
-        Seconds, used when the :class:`~aerocover.planners.Stop` has none.
+    work : float
+        Work-seconds, used when the :class:`~aerocover.planners.Stop` gives
+        none: the search gives up after :data:`STEPS_PER_SECOND` moves and
+        undos a work-second, so that it fails or succeeds alike on any
+        machine.
     max_backtracks : int or None
-        Give up after this many undone moves (``None``: only the time limit).
+        Give up after this many undone moves (``None``: only the work budget).
     """
 
-    time_limit: float = 30.0
+    work: float = 30.0
     max_backtracks: int | None = None
 
     def __post_init__(self) -> None:
-        if not self.time_limit > 0:
-            raise InputError("the time limit must be positive")
+        if not self.work > 0:
+            raise InputError("the work budget must be positive")
+
+
+#: Moves and undos of the search in one work-second (about a second of one core).
+STEPS_PER_SECOND = 200_000
 
 
 def wavefront_distances(problem: Problem) -> np.ndarray:
@@ -106,8 +113,9 @@ def plan_wavefront(
     """
     params = params or WavefrontParams()
     stop = stop or Stop()
-    limit = stop.time_limit or params.time_limit
-    deadline = time.perf_counter() + limit
+    work = stop.work if stop.work is not None else params.work
+    max_steps = int(work * STEPS_PER_SECOND)
+    deadline = stop.deadline()
     n = problem.n
     start, end = problem.start, problem.end
     if n == 1:
@@ -167,9 +175,10 @@ def plan_wavefront(
     steps = 0
     while True:
         steps += 1
-        if steps % 1024 == 0 and time.perf_counter() > deadline:
+        if steps > max_steps or (steps % 1024 == 0 and time.perf_counter() > deadline):
+            within = (f"{stop.time_limit:g} s" if steps <= max_steps else f"{max_steps} steps")
             raise NoPathError(
-                f"the wavefront search found no path within {limit:g} s ({backtracks} backtracks)",
+                f"the wavefront search found no path within {within} ({backtracks} backtracks)",
                 proven=False,
             )
         cur = path[-1]
