@@ -414,7 +414,7 @@ def test_a_killed_planning_process_is_tried_again(tmp_path):
     pyogrio.raw.write(str(path), np.array([shapely.to_wkb(big), shapely.to_wkb(small)], dtype=object),
                       [np.array(["BIG", "SMALL"], dtype=object)], fields=["code"], geometry_type="Polygon",
                       crs="EPSG:4326", driver="GPKG")
-    kwargs = dict(camera="phantom4rtk", altitude_m=40.0, grid_angle="auto", planner="construct", time_limit=1.0, seed=0)
+    kwargs = dict(camera="phantom4rtk", altitude_m=40.0, grid_angle="auto", planner="construct", work=1.0, seed=0)
     formats = ("waypoints", "summary")
     job = Job(out=str(tmp_path / "k"), plan_kwargs=kwargs, formats=formats, options_sha=options_sha(kwargs, formats),
               timeout_s=120.0)
