@@ -50,6 +50,80 @@ MAX_ALTITUDE_M = 120.0
 
 
 @dataclass(frozen=True)
+class Drone:
+    """The aircraft a camera preset flies on, as the mission files of its ground stations name it.
+
+    A MAVLink autopilot flies any camera; DJI's aircraft do not fly MAVLink
+    missions, so a preset of a DJI camera says which of DJI's mission files
+    its aircraft load (:mod:`aerocover.mission.dji`, :mod:`aerocover.mission.litchi`).
+
+    Parameters
+    ----------
+    label : str
+        The aircraft and camera, as the maker names them.
+    wpml_drone : (int, int), optional
+        ``droneEnumValue`` and ``droneSubEnumValue`` of DJI's WPML (the
+        Cloud API's product support table); ``None``: the aircraft flies no
+        DJI wayline file (not a DJI Pilot 2 or FlightHub 2 aircraft).
+    wpml_payload : int, optional
+        ``payloadEnumValue`` of the camera.
+    payload_position : int
+        ``payloadPositionIndex``: 0, the main gimbal (on a Matrice 350 RTK, the front-left port).
+    lens : str
+        WPML's ``imageFormat``: which of the payload's lenses store photos
+        (``wide``; ``visable,narrow_band``, DJI's spelling, for the RGB and
+        multispectral cameras of a Mavic 3M at once).
+    litchi : bool
+        Whether Litchi flies the aircraft (its CSV is part of the default outputs).
+    note : str
+        Why the aircraft flies no DJI wayline file, where it does not.
+    source : str
+        Where the enums and the support come from.
+    """
+
+    label: str
+    wpml_drone: tuple[int, int] | None = None
+    wpml_payload: int | None = None
+    payload_position: int = 0
+    lens: str = "wide"
+    litchi: bool = False
+    note: str = ""
+    source: str = ""
+
+    @property
+    def flies_wpml(self) -> bool:
+        """Whether DJI Pilot 2 and FlightHub 2 fly a wayline file (WPML) on this aircraft."""
+        return self.wpml_drone is not None and self.wpml_payload is not None
+
+    def as_dict(self) -> dict:
+        return {
+            "label": self.label,
+            "wpml_drone": list(self.wpml_drone) if self.wpml_drone else None,
+            "wpml_payload": self.wpml_payload,
+            "payload_position": self.payload_position,
+            "lens": self.lens,
+            "litchi": self.litchi,
+            "note": self.note,
+            "source": self.source,
+        }
+
+    @staticmethod
+    def from_dict(entry: dict) -> "Drone":
+        wpml = entry.get("wpml") or {}
+        drone = wpml.get("drone")
+        return Drone(
+            label=entry["label"],
+            wpml_drone=(int(drone[0]), int(drone[1])) if drone else None,
+            wpml_payload=int(wpml["payload"]) if "payload" in wpml else None,
+            payload_position=int(wpml.get("position", 0)),
+            lens=wpml.get("lens", "wide"),
+            litchi=bool(entry.get("litchi", False)),
+            note=entry.get("note", ""),
+            source=entry.get("source", ""),
+        )
+
+
+@dataclass(frozen=True)
 class Camera:
     """A camera: sensor size, image size and real focal length.
 
@@ -67,6 +141,9 @@ class Camera:
         Altitudes at which the camera is useful for a photo survey.
     source : str
         Where the figures come from.
+    drone : Drone, optional
+        The aircraft the preset's camera flies on, where it says which mission files it loads
+        (``None``: a camera on any MAVLink autopilot).
     """
 
     name: str
@@ -78,6 +155,7 @@ class Camera:
     label: str = ""
     altitude_m: tuple[float, float] = (5.0, 500.0)
     source: str = ""
+    drone: Drone | None = None
 
     def __post_init__(self) -> None:
         for what in ("sensor_width_mm", "sensor_height_mm", "focal_length_mm"):
@@ -119,6 +197,7 @@ class Camera:
             "focal_length_mm": self.focal_length_mm,
             "altitude_m": list(self.altitude_m),
             "source": self.source,
+            "drone": self.drone.as_dict() if self.drone else None,
         }
 
 
@@ -259,6 +338,7 @@ def presets() -> dict[str, Camera]:
             focal_length_mm=entry["focal_length_mm"],
             altitude_m=tuple(entry.get("altitude_m", (5.0, 500.0))),
             source=entry.get("source", ""),
+            drone=Drone.from_dict(entry["drone"]) if entry.get("drone") else None,
         )
         out[cam.name] = cam
     return out

@@ -35,7 +35,23 @@ def run(args: argparse.Namespace) -> int:
             )
         )
     widths = [max(len(r[i]) for r in rows) for i in range(4)]
-    for r in rows:
+    print("  ".join(v.ljust(w) for v, w in zip(rows[0][:4], widths)) + "  " + rows[0][4])
+    for c, r in zip(cams, rows[1:]):
         print("  ".join(v.ljust(w) for v, w in zip(r[:4], widths)) + "  " + r[4])
+        if c.drone is not None:
+            print(" " * (sum(widths) + 8) + "  " + drone_line(c.drone))
     print("\ncustom sensor: --camera W,H,PXW,PXH,F (sensor mm, image px, real focal length mm, not the 35 mm equivalent)")
     return 0
+
+
+def drone_line(drone) -> str:
+    """What a preset's drone flies, and where that comes from: DJI's wayline file (its WPML enums), Litchi, or why not."""
+    flies = []
+    if drone.flies_wpml:
+        flies.append(f"mission.kmz (DJI WPML drone {drone.wpml_drone[0]}/{drone.wpml_drone[1]},"
+                     f" payload {drone.wpml_payload}, {drone.lens})")
+    if drone.litchi:
+        flies.append("mission.litchi.csv (Litchi)")
+    what = " and ".join(flies) if flies else "no DJI wayline file"
+    why = f"; {drone.note}" if drone.note and not drone.flies_wpml else ""
+    return f"drone: {drone.label} flies {what}{why}; source: {drone.source}"
