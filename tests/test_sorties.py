@@ -213,3 +213,28 @@ def test_bad_limits():
         plan(-5.0)
     with pytest.raises(InputError, match="max items"):
         plan(None, 0)
+
+
+@pytest.mark.parametrize("style, limit", [("per-cell", 99), ("per-cell", 40), ("compact", 12)])
+def test_max_waypoints_cuts_every_sortie_within_it(style, limit):
+    """A ground station's waypoint limit (Litchi's 99): every sortie within it, every photo once, few sorties."""
+    wps = lawnmower(style)
+    assert len(wps) > limit
+    sorties = plan(max_waypoints=limit, wps=wps)
+    assert len(sorties) >= 2
+    assert all(len(s.waypoints) <= limit for s in sorties)
+    assert_same_photos(sorties, wps)
+    # no sortie could take in the next one's first waypoint without going over: the cut is not wasteful
+    assert len(sorties) <= -(-len(wps) // (limit - 2)) + 1
+    # the limit alone: without it the whole mission is one sortie
+    assert len(plan(wps=wps)) == 1
+
+
+def test_max_waypoints_at_its_least():
+    with pytest.raises(InputError, match="max waypoints must be a whole number of at least 2"):
+        plan(max_waypoints=1)
+    # two waypoints a sortie: a photo or two each, every photo once
+    wps = lawnmower("per-cell", cols=6, rows=2)
+    sorties = plan(max_waypoints=2, wps=wps)
+    assert all(len(s.waypoints) <= 2 for s in sorties) and len(sorties) >= len(wps) // 2
+    assert_same_photos(sorties, wps)

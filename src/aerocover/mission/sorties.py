@@ -282,7 +282,7 @@ def _transit_detours(fixed, pts: np.ndarray, holes, outbound: bool) -> list[np.n
 
 # ----------------------------------------------------------------- planner
 class _Plan:
-    def __init__(self, wps, takeoff, landing, flight, holes, vert, endurance, max_items):
+    def __init__(self, wps, takeoff, landing, flight, holes, vert, endurance, max_items, max_waypoints=None):
         self.w = wps
         self.tk = np.asarray(takeoff, dtype=float).reshape(2)
         self.ld = np.asarray(landing, dtype=float).reshape(2)
@@ -291,6 +291,7 @@ class _Plan:
         self.E = math.inf if endurance is None else float(endurance)
         self.H = self.E - vert  # horizontal seconds a sortie may fly
         self.M = math.inf if max_items is None else int(max_items)
+        self.W = math.inf if max_waypoints is None else int(max_waypoints)
         self.c = c = _cut_points(wps)
         self.Q = len(c) - 1
         self.din = _transit_detours(self.tk, c.s_xy, holes, outbound=True)
@@ -357,9 +358,18 @@ class _Plan:
         self.ia[-1] = 10**9  # the last cut starts nothing
         self.ib[0] = 10**9  # the first ends nothing
         self.pre = pre
+        # waypoints likewise: one each, the cut's own point at either end, the detour points beside them
+        self.wa = np.array([len(d) for d in self.din]) + 1 - n0
+        self.wb = np.array([len(d) for d in self.dout]) + 1 + m1
+        self.wa[-1] = 10**9
+        self.wb[0] = 10**9
 
     def items(self, a: int, b: int) -> int:
         return int(FIXED_ITEMS + self.ia[a] + self.ib[b])
+
+    def waypoint_count(self, a: int, b: int) -> int:
+        """Waypoints of the sortie from cut a to cut b (between take-off and landing)."""
+        return int(self.wa[a] + self.wb[b])
 
     # -- one sortie
     def waypoints(self, a: int, b: int) -> Waypoints:
@@ -432,6 +442,12 @@ class _Plan:
             pn = self.pre[np.minimum(c.n0, len(self.pre) - 1)].astype(float)
             pn[-1] = np.inf
             lo = np.maximum(lo, np.searchsorted(pn, need, side="left"))
+        if math.isfinite(self.W):
+            # waypoints >= m0(b) + 1 - n0(a) + 2 (the cut points at either end)
+            need = np.clip(c.m0 + 1, 0, len(self.pre) - 1) + 2 - self.W
+            pn = np.minimum(c.n0, len(self.pre) - 1).astype(float)
+            pn[-1] = np.inf
+            lo = np.maximum(lo, np.searchsorted(pn, need, side="left"))
         return np.minimum(lo, np.arange(len(c)))
 
     def prepare_short(self, lo) -> None:
@@ -463,7 +479,7 @@ class _Plan:
             for a, t in self.over.get(b, {}).items():
                 if a >= l0:
                     v[a - l0] = t
-            ok = (v <= H) & (ia[l0:b] <= Mi - ib[b])
+            ok = (v <= H) & (ia[l0:b] <= Mi - ib[b]) & (self.wa[l0:b] <= self.W - self.wb[b])
             if not ok.any():
                 continue
             tot = np.where(ok, best[l0:b] + v, np.inf)
@@ -492,18 +508,20 @@ class _Plan:
         return pieces
 
     def fits(self, a: int, b: int) -> bool:
-        return self.items(a, b) <= self.M and self.exact(a, b) <= self.H
+        return self.items(a, b) <= self.M and self.waypoint_count(a, b) <= self.W and self.exact(a, b) <= self.H
 
     def explain(self) -> str | None:
         """The one-line reason no cut fits: the limit and what the shortest sortie needs."""
         c = self.c
-        worst_t, worst_i, at_t, at_i = -1.0, -1, 0, 0
+        worst_t, worst_i, worst_w, at_t, at_i, at_w = -1.0, -1, -1, 0, 0, 0
         for q in range(len(c) - 1):
-            t, n = self.exact(q, q + 1), self.items(q, q + 1)
+            t, n, w = self.exact(q, q + 1), self.items(q, q + 1), self.waypoint_count(q, q + 1)
             if t > worst_t:
                 worst_t, at_t = t, q
             if n > worst_i:
                 worst_i, at_i = n, q
+            if w > worst_w:
+                worst_w, at_w = w, q
         if worst_t > self.H:
             return (
                 f"endurance {self.E:g} s is too small: the shortest sortie that takes photo {int(c.photo[at_t]) + 1}"
@@ -511,6 +529,9 @@ class _Plan:
             )
         if worst_i > self.M:
             return f"max items {self.M} is too small: the shortest sortie that takes photo {int(c.photo[at_i]) + 1} needs {worst_i} items"
+        if worst_w > self.W:
+            return (f"max waypoints {self.W} is too small: the shortest sortie that takes photo {int(c.photo[at_w]) + 1}"
+                    f" needs {worst_w} waypoints")
         return None
 
     def sortie(self, a: int, b: int) -> Sortie:
@@ -531,8 +552,9 @@ def _photo_span(wps: Waypoints) -> tuple[int, int]:
 
 
 def plan_sorties(wps: Waypoints, takeoff_xy, landing_xy, flight, *, altitude_m: float,
-                 endurance_s: float | None, max_items: int | None, holes=(), method: str = "dp") -> list[Sortie]:
-    """Cut a mission into sorties within ``endurance_s`` and ``max_items``, least total time first.
+                 endurance_s: float | None, max_items: int | None, holes=(), method: str = "dp",
+                 max_waypoints: int | None = None) -> list[Sortie]:
+    """Cut a mission into sorties within ``endurance_s``, ``max_items`` and ``max_waypoints``, least total time first.
 
     Parameters
     ----------
@@ -549,6 +571,10 @@ def plan_sorties(wps: Waypoints, takeoff_xy, landing_xy, flight, *, altitude_m: 
         Seconds of flight on one battery; ``None``: no limit.
     max_items : int or None
         Mission items the autopilot stores, home included; ``None``: no limit.
+    max_waypoints : int or None
+        Waypoints a sortie may have between take-off and landing, the limit of
+        a ground station's mission files (Litchi's 99 waypoints, one of them
+        above the landing point); ``None``: no limit.
     holes : sequence of shapely Polygons
         No-fly holes that the legs from take-off and to landing go round (:func:`~.detour.add_detours`).
     method : {"dp", "greedy"}
@@ -570,6 +596,9 @@ def plan_sorties(wps: Waypoints, takeoff_xy, landing_xy, flight, *, altitude_m: 
         raise InputError(f"endurance must be positive seconds, not {endurance_s!r}")
     if max_items is not None and (isinstance(max_items, bool) or not isinstance(max_items, (int, np.integer)) or max_items < 1):
         raise InputError(f"max items must be a positive whole number, not {max_items!r}")
+    if max_waypoints is not None and (isinstance(max_waypoints, bool) or not isinstance(max_waypoints, (int, np.integer))
+                                      or max_waypoints < 2):
+        raise InputError(f"max waypoints must be a whole number of at least 2, not {max_waypoints!r}")
     if method not in ("dp", "greedy"):
         raise InputError(f"sortie method must be dp or greedy, not {method!r}")
     vert = vertical_time(altitude_m)
@@ -577,7 +606,8 @@ def plan_sorties(wps: Waypoints, takeoff_xy, landing_xy, flight, *, altitude_m: 
     ld = np.asarray(landing_xy, dtype=float).reshape(2)
     whole_t = vert + float(flight.time(np.vstack([tk[None], wps.xy.reshape(-1, 2), ld[None]])))
     whole_n = item_count(wps.action, wps.held)
-    if (endurance_s is None or whole_t <= endurance_s) and (max_items is None or whole_n <= max_items):
+    if ((endurance_s is None or whole_t <= endurance_s) and (max_items is None or whole_n <= max_items)
+            and (max_waypoints is None or len(wps) <= max_waypoints)):
         first, last = _photo_span(wps)
         return [Sortie(wps, first, last, whole_t, whole_n)]
     if not wps.photo.any():
@@ -586,7 +616,7 @@ def plan_sorties(wps: Waypoints, takeoff_xy, landing_xy, flight, *, altitude_m: 
         raise InputError(
             f"endurance {endurance_s:g} s is too small: climbing to {altitude_m:g} m and descending take {vert:.1f} s"
         )
-    plan = _Plan(wps, tk, ld, flight, list(holes), vert, endurance_s, max_items)
+    plan = _Plan(wps, tk, ld, flight, list(holes), vert, endurance_s, max_items, max_waypoints)
     if method == "greedy":
         pieces = plan.greedy()
         if pieces is None:

@@ -114,6 +114,19 @@ class Waypoints:
 FIXED_ITEMS = 5
 
 
+@dataclass(frozen=True)
+class WaypointLimit:
+    """At most ``waypoints`` waypoints (between take-off and landing) in a mission or sortie, for the file ``who`` names.
+
+    A ground station's file may hold only so many (Litchi's 99): the
+    pipeline cuts a mission into sorties within it, or refuses it.
+    ``who`` completes the refusal: "the mission has N waypoints, more than {who}".
+    """
+
+    waypoints: int
+    who: str
+
+
 def shoots(action: np.ndarray) -> np.ndarray:
     """Whether each camera action takes a photo where it is given (all but :data:`NONE` and :data:`RUN_RESUME`)."""
     action = np.asarray(action)
