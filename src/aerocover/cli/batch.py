@@ -18,7 +18,8 @@ from ..errors import InputError
 from ..mission import OUTPUTS, parse_formats
 from ..mission.pipeline import HOLES
 from . import Interrupted, add_verbosity
-from .plan import add_survey_arguments, add_terrain_arguments, positive_int, survey_options, terrain_options
+from .plan import (add_survey_arguments, add_terrain_arguments, ground_station_options, positive_int, survey_options,
+                   terrain_options)
 
 #: Exit code of a batch that finished with some parcels failed.
 SOME_FAILED = 5
@@ -86,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
     from ..batch import BatchProgress, Job, check_folder, dashboard_link, iter_parcels, make_client, options_sha, run_batch
     from ..batch.run import reserved_names, write_reports
 
-    formats = parse_formats(args.format)
+    formats = parse_formats(args.format, args.camera)
     if args.time_limit is not None and not args.time_limit > 0:
         raise InputError("--time-limit must be positive seconds")
     if args.parcel_timeout is not None and not args.parcel_timeout > 0:
@@ -96,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
     kwargs.pop("callback", None)
     kwargs.pop("exclude", None)
     kwargs.update(dem_options(args))
+    kwargs.update(ground_station_options(args, formats))
     timeout = args.parcel_timeout or 3 * float(args.time_limit) + 60.0
     parcels_options = dict(layer=args.layer, where=args.where, id_field=args.id_field, takeoff_fields=args.takeoff_fields,
                            landing_fields=args.landing_fields, crs=args.crs, limit=args.limit)

@@ -23,14 +23,16 @@ from ..io import MANIFEST, OutputFolder, refuse_inputs
 from ..mission import OUTPUTS, parse_formats, plan_field, summary_text, write_outputs
 from ..mission.model import TRIGGERS
 from ..mission.pipeline import (CELL_RULES, ENDURANCE_MIN, HEADINGS, HOLES, MAX_CELLS, MAX_ITEMS, MIN_VIEWS, PATTERNS,
-                                field_identity)
+                                field_identity, waypoint_limit)
 from ..mission.waypoints import STYLES
 from ..terrain import FRAMES, TOLERANCE_M
 from . import add_verbosity
 from .plan_fleet import add_fleet_arguments, run_fleet_plan, wants_fleet
 
 DESCRIPTION = """From a field boundary to the mission files a ground station flies:
-QGroundControl .plan, QGC WPL 110 waypoints, KML, GeoJSON, CSV, map.png and summary.json.
+QGroundControl .plan, QGC WPL 110 waypoints, KML, GeoJSON, CSV, map.png and summary.json;
+with a DJI camera preset, DJI's wayline file mission.kmz (DJI Pilot 2, FlightHub 2) or
+Litchi's mission.litchi.csv, as its drone flies them.
 
 example:
   aerocover plan examples/fr_vineyard_rpg2022_846.geojson --takeoff 3.19680,43.38079 \\
@@ -84,7 +86,8 @@ def add_survey_arguments(p: argparse.ArgumentParser) -> None:
                     help=f"usable minutes of flight per battery, climb and descent included (default {ENDURANCE_MIN:g});"
                          " a longer flight is cut into sorties, sortie1/, sortie2/, ...")
     pl.add_argument("--split", action="store_true",
-                    help="cut a mission of more than --max-items into sorties flown one after the other, instead of refusing it")
+                    help="cut a mission of more than --max-items (or more waypoints than a DJI wayline or Litchi mission"
+                         " holds) into sorties flown one after the other, instead of refusing it")
     pl.add_argument("--accel", type=float, default=None, metavar="M/S2", help="acceleration for flight times (default: the flight model's)")
     pl.add_argument("--flight-model", choices=list(FLIGHT_MODELS), default="arducopter",
                     help="flight times: arducopter (fitted to ArduPilot Copter, default) or point-mass (the earlier IRIS+ model)")
@@ -111,6 +114,10 @@ def add_terrain_arguments(p: argparse.ArgumentParser) -> None:
     t.add_argument("--altitude-frame", choices=FRAMES,
                    help="with --dem: mission altitudes relative to the take-off point's ground (relative, default) or"
                         " above mean sea level (amsl)")
+    t.add_argument("--geoid-height", type=float, metavar="M",
+                   help="with --altitude-frame amsl: the geoid's (EGM96's) height above the WGS84 ellipsoid at the field;"
+                        " mission.kmz then gives DJI's absolute heights (EGM96, and above the ellipsoid), else heights"
+                        " relative to the take-off point")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -134,7 +141,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     add_survey_arguments(p)
     add_terrain_arguments(p)
     o = p.add_argument_group("output")
-    o.add_argument("--format", default="all", metavar="LIST", help=f"comma-separated subset of: {', '.join(OUTPUTS)} (default all)")
+    o.add_argument("--format", default="all", metavar="LIST",
+                   help=f"comma-separated subset of: {', '.join(OUTPUTS)} (default all: the MAVLink files, the map and the"
+                        " summary, with dji (mission.kmz) for a camera on a DJI Pilot 2 drone and litchi"
+                        " (mission.litchi.csv) for one Litchi flies)")
     o.add_argument("--geofence", action="store_true", help="put the field boundary into the plan's geofence (holes as exclusions)")
     o.add_argument("--overwrite", action="store_true",
                    help="replace the mission of another field in --out (by default such a folder is refused); files aerocover did not write are never replaced")
@@ -247,13 +257,19 @@ def survey_options(args: argparse.Namespace, progress: "Progress | None") -> dic
 def terrain_options(args: argparse.Namespace) -> dict:
     """The keyword arguments of terrain following, from ``--dem`` and the options that need it."""
     given = [name for name, value in (("--terrain-tolerance", args.terrain_tolerance), ("--min-clearance", args.min_clearance),
-                                      ("--altitude-frame", args.altitude_frame)) if value is not None]
+                                      ("--altitude-frame", args.altitude_frame), ("--geoid-height", args.geoid_height))
+             if value is not None]
     if args.dem is None:
         if given:
             raise InputError(f"{given[0]} needs --dem, an elevation model to follow")
         return {}
-    return dict(dem=args.dem, terrain_tolerance_m=TOLERANCE_M if args.terrain_tolerance is None else args.terrain_tolerance,
-                min_clearance_m=args.min_clearance, altitude_frame=args.altitude_frame or "relative")
+    if args.geoid_height is not None and args.altitude_frame != "amsl":
+        raise InputError("--geoid-height needs --altitude-frame amsl: relative altitudes need no vertical datum")
+    out = dict(dem=args.dem, terrain_tolerance_m=TOLERANCE_M if args.terrain_tolerance is None else args.terrain_tolerance,
+               min_clearance_m=args.min_clearance, altitude_frame=args.altitude_frame or "relative")
+    if args.geoid_height is not None:
+        out["geoid_height_m"] = args.geoid_height
+    return out
 
 
 def input_files(args: argparse.Namespace) -> list[str]:
@@ -269,8 +285,24 @@ def with_progress(progress: "Progress | None", func, *args, **kwargs):
         return func(*args, **kwargs)
 
 
+def ground_station_options(args: argparse.Namespace, formats: list[str]) -> dict:
+    """What DJI's ground stations need of the plan, checked before planning: the waypoints their files hold
+    (cut into sorties with ``--split``), and the speeds they fly."""
+    if "dji" in formats or "litchi" in formats:
+        from ..mission import dji, litchi
+
+        lo, hi = dji.SPEED_RANGE_M_S
+        if "dji" in formats and not lo <= args.speed <= hi:
+            raise InputError(f"--format dji: DJI's waylines fly {lo:g} to {hi:g} m/s (WPML autoFlightSpeed), not --speed {args.speed:g}")
+        if "litchi" in formats and not 0 < args.speed <= litchi.MAX_SPEED_M_S:
+            raise InputError(f"--format litchi: Litchi flies waypoint missions at up to {litchi.MAX_SPEED_M_S:g} m/s,"
+                             f" not --speed {args.speed:g}")
+    limit = waypoint_limit(formats)
+    return {"waypoint_limit": limit} if limit is not None else {}
+
+
 def run(args: argparse.Namespace) -> int:
-    formats = parse_formats(args.format)
+    formats = parse_formats(args.format, args.camera)
     show = args.progress == "always" or (args.progress == "auto" and sys.stderr.isatty() and not args.quiet)
     if args.time_limit is not None and not args.time_limit > 0:
         raise InputError("--time-limit must be positive seconds")
@@ -287,6 +319,7 @@ def run(args: argparse.Namespace) -> int:
     if fleet:
         return run_fleet_plan(args, formats, progress, terrain)
     kwargs = survey_options(args, progress)
+    kwargs.update(ground_station_options(args, formats))
     plan = with_progress(progress, plan_field, args.field, takeoff=args.takeoff, landing=args.landing, **kwargs, **terrain)
     write_outputs(plan, args.out, formats, geofence=args.geofence, overwrite=args.overwrite, inputs=args.inputs)
     if args.json:

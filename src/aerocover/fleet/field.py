@@ -523,7 +523,7 @@ def write_fleet_outputs(
     """
     from .plot import save_fleet_map
 
-    fmts = parse_formats(formats)
+    fmts = parse_formats(formats, plan.survey.camera)
     out = Path(out)
     if plan.field.source:
         inputs = [plan.field.source, *inputs]

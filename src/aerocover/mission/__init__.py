@@ -8,6 +8,9 @@ files atomically:
 - ``mission.waypoints``: QGC WPL 110 text (:mod:`.wpl`);
 - ``mission.kml``, ``mission.geojson``, ``waypoints.csv`` (:mod:`.kml`,
   :mod:`.geojson`, :mod:`.table`);
+- ``mission.kmz``: DJI's wayline file (WPML) for DJI Pilot 2 and FlightHub 2
+  (:mod:`.dji`), and ``mission.litchi.csv``: Litchi Mission Hub's CSV
+  (:mod:`.litchi`), for a camera preset whose drone flies them;
 - ``map.png`` (:mod:`.mapfig`) and ``summary.json``.
 
 The mission items themselves are built once, in :mod:`.model`.

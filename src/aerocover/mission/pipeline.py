@@ -47,7 +47,7 @@ from ..cost import CostModel, make_flight
 from ..errors import InputError
 from ..field import Field, read_field
 from ..field.gridding import AngleChoice, Coverage, FieldGrid, coverage, grid_field, search_grid
-from ..io import AtomicDir, OutputFolder, write_text_atomic, write_with_atomic
+from ..io import AtomicDir, OutputFolder, write_bytes_atomic, write_text_atomic, write_with_atomic
 from ..planners import Stop
 from ..terrain import TOLERANCE_M, TerrainFlight, TerrainFollowing, check_following, read_dem
 from ..views import Samples, ViewStats, count_views, field_samples, view_stats
@@ -58,7 +58,7 @@ from ..errors import NoPathError
 from .lawnmower import lawnmowers
 from .route import Route, plan_route
 from .sorties import Sortie, plan_sorties, vertical_time
-from .waypoints import TERRAIN, Waypoints, check_style, item_count
+from .waypoints import TERRAIN, WaypointLimit, Waypoints, check_style, item_count
 from .waypoints import build as build_waypoints
 
 #: Farthest a take-off or landing point may be from the field, metres.
@@ -99,7 +99,13 @@ OUTPUTS = {
     "csv": "waypoints.csv",
     "png": "map.png",
     "summary": "summary.json",
+    # --- DJI's ground stations (issue 23): written for a camera preset whose drone flies them (camera.Drone)
+    "dji": "mission.kmz",
+    "litchi": "mission.litchi.csv",
 }
+
+#: The outputs only some drones fly: in ``all`` where the camera preset's drone does (:func:`parse_formats`).
+DRONE_OUTPUTS = ("dji", "litchi")
 
 
 @dataclass(frozen=True, eq=False)
@@ -261,6 +267,25 @@ class FieldPlan:
             tail = {k: out.pop(k) for k in ("runtime_s", "warnings")}
             out["terrain"] = self.terrain_summary()
             out.update(tail)
+        stations = self.ground_stations_summary()
+        if stations:
+            tail = {k: out.pop(k) for k in ("runtime_s", "warnings")}
+            out["ground_stations"] = stations
+            out.update(tail)
+        return out
+
+    def ground_stations_summary(self) -> dict:
+        """How DJI's ground stations fly the mission (:mod:`.dji`, :mod:`.litchi`), for a camera whose drone flies them."""
+        drone = self.survey.camera.drone
+        out = {}
+        if drone is not None and drone.flies_wpml:
+            from . import dji
+
+            out["dji"] = dji.describe(self)
+        if drone is not None and drone.litchi:
+            from . import litchi
+
+            out["litchi"] = litchi.describe(self)
         return out
 
     def views_summary(self) -> dict | None:
@@ -401,6 +426,8 @@ def plan_field(
     altitude_frame: str = "relative",
     heading: str = "grid",
     min_views: int = MIN_VIEWS,
+    waypoint_limit: WaypointLimit | None = None,
+    geoid_height_m: float | None = None,
 ) -> FieldPlan:
     """Plan a photo-survey mission over a field.
 
@@ -451,6 +478,15 @@ def plan_field(
         cells are added inside it, then beyond its edges, never over a
         no-fly zone, until they do (with ``cells="photos"``); a field too
         small or too thin for it is planned with a warning saying where.
+    waypoint_limit : WaypointLimit, optional
+        The most waypoints a ground station's file holds (:func:`waypoint_limit`
+        of the formats: Litchi's 99): a mission over it is refused, or with
+        ``split_missions`` cut into sorties that each fit.
+    geoid_height_m : float, optional
+        The geoid's (EGM96's) height above the WGS84 ellipsoid at the field, metres:
+        with ``dem`` and ``altitude_frame="amsl"``, DJI's wayline file
+        (:mod:`.dji`) then gives heights above the ellipsoid, as its absolute
+        mode wants; without it, heights relative to the take-off point.
 
     Raises
     ------
@@ -468,6 +504,7 @@ def plan_field(
     check_choice(holes, HOLES, "holes")
     check_choice(heading, HEADINGS, "heading")
     check_min_views(min_views)
+    check_geoid_height(geoid_height_m)
     held = heading == "grid"
     surv = survey_for(camera, altitude_m, gsd_cm, front_overlap, side_overlap, allow_high)
     flight = make_flight(flight_model, speed, accel)
@@ -500,7 +537,7 @@ def plan_field(
     cost = CostModel(objective="time", cell_size=cell, flight=flight, waypoints=waypoints)
     zones = no_fly_zones(fld, holes)
     batteries = dict(altitude_m=surv.altitude_m, endurance_s=endurance_seconds(endurance_min), max_items=max_items,
-                     split=split_missions)
+                     split=split_missions, max_waypoints=waypoint_limit.waypoints if waypoint_limit else None)
     route, tried = best_route(fg, cost, tk_m, ld_m, zones, pattern=pattern, planner=planner, rng=seed,
                               time_limit=time_limit, callback=callback, batteries=batteries, terrain=terrain,
                               held=held)
@@ -509,8 +546,9 @@ def plan_field(
         note=note, trigger=trigger, seed=seed, started=t0, style=waypoints, holes=holes,
         endurance_s=batteries["endurance_s"], max_items=max_items, split=split_missions,
         options={"planner": planner if isinstance(planner, str) else getattr(planner, "__name__", "custom"),
-                 "time_limit": time_limit, "pattern": pattern, "holes": holes, "candidates": tried},
-        terrain=terrain, heading=heading,
+                 "time_limit": time_limit, "pattern": pattern, "holes": holes, "candidates": tried,
+                 "geoid_height_m": geoid_height_m},
+        terrain=terrain, heading=heading, waypoint_limit=waypoint_limit,
     )
     return plan
 
@@ -627,26 +665,30 @@ def mission_seconds(wps: Waypoints, takeoff_m: np.ndarray, landing_m: np.ndarray
 
 
 def cut_sorties(wps: Waypoints, takeoff_m: np.ndarray, landing_m: np.ndarray, flight, *, altitude_m: float,
-                endurance_s: float | None, max_items: int | None, split: bool = False, zones=()) -> tuple[Sortie, ...]:
+                endurance_s: float | None, max_items: int | None, split: bool = False, zones=(),
+                max_waypoints: int | None = None) -> tuple[Sortie, ...]:
     """The sorties a mission is flown in (:func:`~.sorties.plan_sorties`): one, unless a battery or the items say otherwise.
 
-    Over the endurance, every sortie is kept within the items too; within
-    it, a mission over the items is cut only where asked (``split``), and
-    otherwise left whole for :func:`check_items` to refuse.
+    Over the endurance, every sortie is kept within the items (and the
+    waypoints of ``max_waypoints``) too; within it, a mission over them is
+    cut only where asked (``split``), and otherwise left whole for
+    :func:`check_items` and :func:`check_waypoints` to refuse.
     """
-    def cut(limit_items):
+    def cut(limit_items, limit_waypoints):
         return tuple(plan_sorties(wps, takeoff_m, landing_m, flight, altitude_m=altitude_m, endurance_s=endurance_s,
-                                  max_items=limit_items, holes=zones))
+                                  max_items=limit_items, holes=zones, max_waypoints=limit_waypoints))
 
-    sorties = cut(max_items if split else None)
-    if len(sorties) > 1 and not split and max_items is not None and max(s.items for s in sorties) > max_items:
-        sorties = cut(max_items)
+    sorties = cut(max_items, max_waypoints) if split else cut(None, None)
+    over = ((max_items is not None and max(s.items for s in sorties) > max_items)
+            or (max_waypoints is not None and max(len(s.waypoints) for s in sorties) > max_waypoints))
+    if len(sorties) > 1 and not split and over:
+        sorties = cut(max_items, max_waypoints)
     return sorties
 
 
 def follow_sorties(wps: Waypoints, takeoff_m: np.ndarray, landing_m: np.ndarray, flight, terrain: TerrainFollowing | None,
                    *, altitude_m: float, endurance_s: float | None, max_items: int | None, split: bool = False,
-                   zones=()) -> tuple[Sortie, ...]:
+                   zones=(), max_waypoints: int | None = None) -> tuple[Sortie, ...]:
     """:func:`cut_sorties`, and where a DEM is followed each sortie's own legs adjusted to the ground.
 
     A sortie's legs from the take-off point and to the landing point, and
@@ -655,10 +697,10 @@ def follow_sorties(wps: Waypoints, takeoff_m: np.ndarray, landing_m: np.ndarray,
     more). Where that takes a sortie over the endurance or the items, the
     mission is cut again within limits tightened by the excess.
     """
-    limit_s, limit_items = endurance_s, max_items
+    limit_s, limit_items, limit_w = endurance_s, max_items, max_waypoints
     for _ in range(6):
         sorties = cut_sorties(wps, takeoff_m, landing_m, flight, altitude_m=altitude_m, endurance_s=limit_s,
-                              max_items=limit_items, split=split, zones=zones)
+                              max_items=limit_items, split=split, zones=zones, max_waypoints=limit_w)
         if terrain is None or len(sorties) == 1:
             return sorties
         followed = []
@@ -668,12 +710,15 @@ def follow_sorties(wps: Waypoints, takeoff_m: np.ndarray, landing_m: np.ndarray,
             followed.append(replace(sw, waypoints=w, time_s=t, items=item_count(w.action, w.held)))
         over_s = max(sw.time_s for sw in followed) - endurance_s if endurance_s is not None else 0.0
         over_items = max(sw.items for sw in followed) - max_items if max_items is not None else 0
-        if over_s <= 1e-9 and over_items <= 0:
+        over_w = max(len(sw.waypoints) for sw in followed) - max_waypoints if max_waypoints is not None else 0
+        if over_s <= 1e-9 and over_items <= 0 and over_w <= 0:
             break
         if over_s > 1e-9:
             limit_s = limit_s - over_s - 1.0
         if over_items > 0:
             limit_items = limit_items - over_items
+        if over_w > 0:
+            limit_w = max(limit_w - over_w, 2)
     return tuple(followed)
 
 
@@ -803,6 +848,31 @@ def check_items(mission: Mission, max_items: int | None, what: str = "the missio
         )
 
 
+def check_waypoints(mission: Mission, limit: WaypointLimit | None, what: str = "the mission") -> None:
+    """Refuse a mission of more waypoints than a ground station's file holds (``limit``), naming ``--split``."""
+    n = len(mission.lonlat)
+    if limit is None or n <= limit.waypoints:
+        return
+    hint = "; --waypoints compact needs far fewer" if mission.style == "per-cell" else ""
+    raise InputError(f"{what} has {n} waypoints, more than {limit.who}{hint}; --split cuts it into sorties that each fit")
+
+
+def waypoint_limit(formats: Iterable[str]) -> WaypointLimit | None:
+    """The tightest limit on waypoints of the ground stations' files among ``formats`` (``None``: no limit)."""
+    from . import dji, litchi
+
+    limits = [m.WAYPOINT_LIMIT for key, m in (("dji", dji), ("litchi", litchi)) if key in formats]
+    return min(limits, key=lambda w: w.waypoints) if limits else None
+
+
+def check_geoid_height(value: float | None) -> None:
+    """The geoid's height above the ellipsoid, metres: EGM96 spans -107 to +86 m."""
+    if value is None:
+        return
+    if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and -110 <= value <= 90):
+        raise InputError(f"--geoid-height must be the geoid's height above the WGS84 ellipsoid, -110 to 90 m, not {value!r}")
+
+
 def survey_for(camera: Camera | str, altitude_m: float | None, gsd_cm: float | None, front_overlap: float,
                side_overlap: float, allow_high: bool = False) -> Survey:
     """The survey geometry of :func:`plan_field` (default altitude 60 m), checked."""
@@ -892,6 +962,7 @@ def make_field_plan(
     terrain: TerrainFollowing | None = None,
     heading: str = "track",
     views: bool = True,
+    waypoint_limit: WaypointLimit | None = None,
 ) -> FieldPlan:
     """The :class:`FieldPlan` of a route over ``fg``: detours round holes, the mission, coverage, warnings.
 
@@ -906,6 +977,8 @@ def make_field_plan(
     (:func:`follow_sorties`). ``heading="grid"`` holds the camera on the
     grid's bearing (:data:`HEADINGS`). ``views``: count the photos that see
     each point of the field (a fleet counts them over all its vehicles).
+    ``waypoint_limit``: the waypoints a ground station's file holds, cut
+    into sorties with ``split`` and otherwise refused (:func:`check_waypoints`).
     """
     proj = fld.projection
     tk, ld, tk_m, ld_m = takeoff, landing, takeoff_m, landing_m
@@ -956,13 +1029,16 @@ def make_field_plan(
     label = name or fld.name
     mission = mission_of(wps, label)
     sorties = follow_sorties(wps, tk_m, ld_m, mission_flight(cost, terrain), terrain, altitude_m=surv.altitude_m,
-                             endurance_s=endurance_s, max_items=max_items, split=split, zones=zones)
+                             endurance_s=endurance_s, max_items=max_items, split=split, zones=zones,
+                             max_waypoints=waypoint_limit.waypoints if waypoint_limit else None)
     if len(sorties) == 1:
         sortie_missions = (mission,)
     else:
         sortie_missions = tuple(mission_of(s.waypoints, f"{label} sortie {k + 1}") for k, s in enumerate(sorties))
     for k, m in enumerate(sortie_missions):
-        check_items(m, max_items, f"{label}'s mission" if len(sorties) == 1 else f"{label}'s sortie {k + 1}")
+        what = f"{label}'s mission" if len(sorties) == 1 else f"{label}'s sortie {k + 1}"
+        check_items(m, max_items, what)
+        check_waypoints(m, waypoint_limit, what)
     photos = samples = counts = stats = None
     if views:
         photos, samples, counts = mission_views(fld, surv, sortie_missions)
@@ -1049,17 +1125,34 @@ def _fence(plan: FieldPlan) -> tuple[list, list]:
     return inclusion, exclusion
 
 
-def parse_formats(value: str | Iterable[str] | None) -> list[str]:
-    """The output formats named in ``"plan,kml,png"`` (default: all)."""
-    if value is None:
-        return list(OUTPUTS)
-    names = [v.strip().lower() for v in (value.split(",") if isinstance(value, str) else value) if v.strip()]
+def parse_formats(value: str | Iterable[str] | None, camera: Camera | str | None = None) -> list[str]:
+    """The output formats named in ``"plan,kml,png"`` (default: all).
+
+    ``all`` is the MAVLink files, the map and the summary, with
+    :data:`DRONE_OUTPUTS` where ``camera``'s drone flies them: ``dji`` for
+    a DJI Pilot 2 aircraft (WPML enums in its preset), ``litchi`` for a
+    drone Litchi flies. ``dji`` named for a camera whose drone flies no
+    DJI wayline file is refused, saying which presets do.
+    """
+    cam = camera if isinstance(camera, Camera) or camera is None else camera_from_arg(str(camera))
+    drone = cam.drone if cam is not None else None
+    names = ["all"] if value is None else [v.strip().lower() for v in (value.split(",") if isinstance(value, str) else value) if v.strip()]
     if names == ["all"]:
-        return list(OUTPUTS)
+        flown = {"dji": drone is not None and drone.flies_wpml, "litchi": drone is not None and drone.litchi}
+        return [n for n in OUTPUTS if n not in DRONE_OUTPUTS or flown[n]]
     bad = [n for n in names if n not in OUTPUTS]
     if bad or not names:
         raise InputError(f"unknown output format {', '.join(bad) or '(none)'}; choose from {', '.join(OUTPUTS)} or all")
+    if "dji" in names and cam is not None and not (drone is not None and drone.flies_wpml):
+        raise InputError(no_wpml_drone(cam))
     return [n for n in OUTPUTS if n in names]
+
+
+def no_wpml_drone(cam: Camera) -> str:
+    """Why ``--format dji`` is refused for ``cam``: its drone flies no DJI wayline file (:func:`.dji.no_wpml_drone`)."""
+    from .dji import no_wpml_drone as why
+
+    return why(cam)
 
 
 def field_identity(fld: Field) -> dict:
@@ -1084,7 +1177,7 @@ def write_outputs(plan: FieldPlan, out: str | os.PathLike, formats: Iterable[str
     more file names to their texts, written with the mission's files (a
     batch's ``parcel.json``).
     """
-    fmts = parse_formats(formats)
+    fmts = parse_formats(formats, plan.survey.camera)
     out = Path(out)
     if plan.field.source:
         inputs = [plan.field.source, *inputs]
@@ -1121,10 +1214,22 @@ def write_plan_files(plan: FieldPlan, out: Path, fmts: list[str], *, geofence: b
         texts["csv"] = table.csv_text(plan)
     if "summary" in fmts:
         texts["summary"] = json.dumps(plan.summary(), indent=1) + "\n"
+    # --- DJI's ground stations (issue 23): a wayline KMZ (bytes) and Litchi's CSV, each built from plan.mission
+    blobs = {}
+    if "dji" in fmts:
+        from . import dji
+
+        blobs["dji"] = dji.kmz_bytes(plan)
+    if "litchi" in fmts:
+        from . import litchi
+
+        texts["litchi"] = litchi.litchi_csv_text(plan)
     written = []
     with AtomicDir(out, guard) as stage:
         for key, text in texts.items():
             write_text_atomic(stage / OUTPUTS[key], text)
+        for key, data in blobs.items():
+            write_bytes_atomic(stage / OUTPUTS[key], data)
         for name, text in (extra or {}).items():
             write_text_atomic(stage / name, text)
         if "png" in fmts:
@@ -1217,5 +1322,12 @@ def summary_text(plan: FieldPlan) -> str:
             f" ({m['reserve_min']:.1f} min to spare on the longest)"
             + (": " + ", ".join(f"{q['folder']}/ {q['time_s'] / 60:.1f} min, {q['items']} items" for q in m["sorties"]) if n > 1 else "")
         )
+    stations = s.get("ground_stations", {})
+    if "dji" in stations:
+        d = stations["dji"]
+        lines.append(f"  DJI          {d['drone']} (WPML drone {'/'.join(map(str, d['drone_enum']))}, payload"
+                     f" {d['payload_enum']}): heights {d['heights']}")
+    if "litchi" in stations:
+        lines.append(f"  Litchi       altitudes {stations['litchi']['altitudes']}; {stations['litchi']['heading']}")
     lines += [f"  warning      {w}" for w in s["warnings"]]
     return "\n".join(lines)
