@@ -9,11 +9,12 @@ import pytest
 
 from aerocover.cli import main
 from aerocover.io import BATCH_MANIFEST, is_own_png
-from aerocover.mission import OUTPUTS
+from aerocover.mission import OUTPUTS, parse_formats
 
 from fieldplan_support import DATA, EXAMPLE
 
-OUTPUT_NAMES = list(OUTPUTS.values())
+#: What a plan writes by default with the default camera (the Phantom 4 RTK: no DJI wayline file, no Litchi CSV).
+OUTPUT_NAMES = [OUTPUTS[k] for k in parse_formats("all", "phantom4rtk")]
 
 OTHER = DATA / "fr_vineyard_rpg2022_346.geojson"
 FAST = ["--planner", "construct", "--time-limit", "1", "-q"]
