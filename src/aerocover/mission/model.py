@@ -125,6 +125,11 @@ class Mission:
     heading_deg : float, optional
         The bearing from true north the camera is held on (the grid's), by a ``CONDITION_YAW``
         after every waypoint; ``None``: the vehicle faces along its path, as the autopilot does by default.
+        It is the bearing of the first ``CONDITION_YAW``, given before the first waypoint.
+    headings_deg : (k,) array, optional
+        Where the bearing changes along the mission (a tour over parcels laid at different grid angles,
+        :mod:`aerocover.tour`): the bearing of the ``CONDITION_YAW`` after each waypoint, held on the leg
+        that leaves it. ``None``: ``heading_deg`` after every waypoint.
     """
 
     name: str
@@ -146,9 +151,13 @@ class Mission:
     frame: int = FRAME_GLOBAL_RELATIVE_ALT
     home_alt_m: float = 0.0
     heading_deg: float | None = None
+    headings_deg: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         from ..errors import InputError
+
+        if self.headings_deg is not None and (self.heading_deg is None or len(self.headings_deg) != len(self.lonlat)):
+            raise InputError("a mission's headings need its first heading and one bearing per waypoint")
 
         if self.frame not in POSITION_FRAMES:
             raise InputError(f"position frame must be one of {POSITION_FRAMES}, not {self.frame!r}")
@@ -226,7 +235,9 @@ class Mission:
             if camera is not None:
                 out.append(camera)
             if yaw is not None:
-                out.append(Item(yaw.command, yaw.frame, yaw.params, yaw.kind, cell, k))
+                params = yaw.params if self.headings_deg is None else \
+                    (float(self.headings_deg[k]) % 360.0, *yaw.params[1:])
+                out.append(Item(yaw.command, yaw.frame, params, yaw.kind, cell, k))
         lon, lat = self.landing
         above = alt if self.approach_alt_m is None else float(self.approach_alt_m)
         down = 0.0 if self.land_alt_m is None else float(self.land_alt_m)

@@ -688,14 +688,28 @@ def best_route(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m:
                terrain: TerrainFollowing | None = None, held: bool = False) -> tuple[Route, list[dict]]:
     """The route whose mission, take-off to landing, flies fastest, and what was tried.
 
-    ``pattern="lawnmower"``: the lawnmower over the grid entered at its best
+    The candidates are :func:`route_candidates`'; each is timed as its
+    mission flies (:func:`fastest`), so that no mission is slower than the
+    lawnmower over the same cells. ``batteries`` and ``terrain``: see
+    :func:`fastest`.
+    """
+    candidates = route_candidates(fg, cost, takeoff_m, landing_m, zones, pattern=pattern, planner=planner, rng=rng,
+                                  time_limit=time_limit, callback=callback, terrain=terrain, held=held)
+    return fastest(fg, cost, takeoff_m, landing_m, zones, candidates, batteries, terrain=terrain, held=held)
+
+
+def route_candidates(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m: np.ndarray, zones, *,
+                     pattern: str = "auto", planner="auto", rng: int = 0, time_limit: float | None = 30.0,
+                     callback=None, terrain: TerrainFollowing | None = None,
+                     held: bool = False) -> list[tuple[str, Route]]:
+    """The routes :func:`best_route` chooses from, each with its name.
+
+    ``pattern="lawnmower"``: the lawnmower over the grid entered at each
     corner (:mod:`.lawnmower`); ``"planner"``: the planner's coverage path
     between the cells nearest the take-off and landing points; ``"auto"``:
-    the fastest of the lawnmowers, the planner's path between the nearest
-    cells and its path between the best lawnmower's end cells (the time
-    limit shared between the two planner runs), so that no mission is
-    slower than the lawnmower over the same cells. ``batteries`` and
-    ``terrain``: see :func:`fastest`.
+    the lawnmowers, the planner's path between the nearest cells and its
+    path between the best lawnmower's end cells (the time limit shared
+    between the two planner runs).
     """
     grid = fg.grid
     cell = cost.size
@@ -732,7 +746,7 @@ def best_route(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m:
                                    planned(first(s, fg.nearest_cells(takeoff_m)), first(e, fg.nearest_cells(landing_m)), limit)))
             except NoPathError:
                 pass
-    return fastest(fg, cost, takeoff_m, landing_m, zones, candidates, batteries, terrain=terrain, held=held)
+    return candidates
 
 
 def mower_candidates(fg: FieldGrid, cost: CostModel) -> list[tuple[str, Route]]:
@@ -916,9 +930,7 @@ def make_field_plan(
     zones = no_fly_zones(fld, holes)
     held = heading == "grid"
     wps = mission_waypoints(fg, route, tk_m, ld_m, zones, style, terrain, held)
-    # the grid's bearing from true north, at the field: what the autopilot's yaw speaks of
-    centre = np.array(fld.utm.centroid.coords[0])
-    heading_deg = (fg.angle_deg + float(np.atleast_1d(proj.convergence([centre[0]], [centre[1]]))[0])) % 360.0 if held else None
+    heading_deg = grid_heading(fld, fg) if held else None
     heights = {}
     if terrain is not None:
         g_ld = float(terrain.ground(ld_m.reshape(1, 2), "the landing point")[0])
@@ -930,28 +942,13 @@ def make_field_plan(
             home_alt_m=round(terrain.takeoff_ground_m, 2),
         )
 
+    scale = proj.scale(*fg.lonlat[wps.shots[0]]) if len(wps.shots) else 1.0
+
     def mission_of(w: Waypoints, label: str) -> Mission:
-        lon, lat = proj.inverse(w.xy[:, 0], w.xy[:, 1])
-        wp_ll = np.column_stack((lon, lat))
-        on_cell = w.cells >= 0
-        wp_ll[on_cell] = fg.lonlat[w.cells[on_cell]]  # cell centres exactly as gridded
-        scale = proj.scale(*fg.lonlat[wps.shots[0]]) if len(wps.shots) else 1.0
-        return Mission(
-            name=label,
-            takeoff=tk_ll if tk is None else tk,
-            landing=ld_ll if ld is None else ld,
-            altitude_m=surv.altitude_m,
-            speed_m_s=speed,
-            lonlat=wp_ll,
-            cells=w.cells,
-            action=w.action,
-            step_m=w.step_m / scale,  # on the ground
-            shots_lonlat=fg.lonlat[w.shots],
-            trigger=trigger,
-            style=style,
-            heading_deg=heading_deg,
-            **({} if terrain is None else dict(heights, altitudes_m=terrain.altitudes(w.xy))),
-        )
+        return mission_from(w, label, projection=proj, lonlat=fg.lonlat, altitude_m=surv.altitude_m, speed=speed,
+                            takeoff=tk_ll if tk is None else tk, landing=ld_ll if ld is None else ld, trigger=trigger,
+                            style=style, heading_deg=heading_deg, scale=scale,
+                            extra=None if terrain is None else dict(heights, altitudes_m=terrain.altitudes(w.xy)))
 
     label = name or fld.name
     mission = mission_of(wps, label)
@@ -1009,6 +1006,45 @@ def make_field_plan(
         views=stats,
         view_samples=samples,
         view_counts=counts,
+    )
+
+
+def grid_heading(fld: Field, fg: FieldGrid) -> float:
+    """The grid's bearing from true north at the field's centroid, degrees: what the autopilot's yaw speaks of."""
+    centre = np.array(fld.utm.centroid.coords[0])
+    return (fg.angle_deg + float(np.atleast_1d(fld.projection.convergence([centre[0]], [centre[1]]))[0])) % 360.0
+
+
+def mission_from(w: Waypoints, label: str, *, projection, lonlat: np.ndarray, altitude_m: float, speed: float,
+                 takeoff: tuple[float, float], landing: tuple[float, float], trigger: str, style: str,
+                 heading_deg: float | None, scale: float, extra: dict | None = None) -> Mission:
+    """The :class:`~.model.Mission` that flies ``w``: its waypoints in lon/lat, a cell's exactly as gridded.
+
+    ``lonlat`` is the grid's table of cell centres (``FieldGrid.lonlat``) that
+    ``w.cells`` and ``w.shots`` index; ``scale`` the projection's scale
+    factor, which turns the photos' step in metres of the zone into metres on
+    the ground; ``extra`` more fields of the mission (a DEM's altitudes, the
+    headings of a tour's parcels).
+    """
+    lon, lat = projection.inverse(w.xy[:, 0], w.xy[:, 1])
+    wp_ll = np.column_stack((lon, lat))
+    on_cell = w.cells >= 0
+    wp_ll[on_cell] = lonlat[w.cells[on_cell]]  # cell centres exactly as gridded
+    return Mission(
+        name=label,
+        takeoff=takeoff,
+        landing=landing,
+        altitude_m=altitude_m,
+        speed_m_s=speed,
+        lonlat=wp_ll,
+        cells=w.cells,
+        action=w.action,
+        step_m=w.step_m / scale,  # on the ground
+        shots_lonlat=lonlat[w.shots],
+        trigger=trigger,
+        style=style,
+        heading_deg=heading_deg,
+        **(extra or {}),
     )
 
 
