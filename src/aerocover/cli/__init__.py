@@ -24,7 +24,7 @@ from ..stopping import reset as allow_searches
 from ..stopping import stop_all, wait_all
 
 #: Subcommand modules, in the order ``aerocover --help`` lists them.
-COMMANDS = ["solve", "cameras", "plan", "batch"]
+COMMANDS = ["solve", "cameras", "plan", "batch", "tour"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -35,7 +35,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 #: Options whose value is a point, or take-off and landing points: ``LON,LAT[:LON,LAT]``.
-POINT_OPTIONS = ("--takeoff", "--landing", "--uav")
+POINT_OPTIONS = ("--takeoff", "--landing", "--uav", "--base")
 
 # a value that starts like a number: "-0.29302,45.5185", "3.19,43.38", ".5,-12"
 _NUMBER_START = re.compile(r"^\s*[-+]?(\d|\.\d)")

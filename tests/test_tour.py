@@ -1,0 +1,285 @@
+"""``aerocover tour``: small parcels flown from one base in the fewest batteries.
+
+What is checked against an independent truth: every parcel's ground lies
+in a photo of the missions as written (the photos replayed from each
+sortie's ``mission.waypoints``, footprints unioned with shapely); every
+sortie, re-timed from its written waypoints with the flight model, fits
+the battery, and every waypoint lies within the range (geodesic distances,
+pyproj); a layer of one parcel gives ``plan``'s files; the same seed gives
+the same files; no transit crosses an ``--exclude`` zone. The router's
+piecewise times are checked to bound the exact ones from above.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pyogrio.raw
+import pyproj
+import pytest
+import shapely
+from shapely.geometry import Polygon, box
+
+from aerocover.camera import camera_from_arg, survey
+from aerocover.cli import main
+from aerocover.cost import make_flight
+from aerocover.field import utm_for
+from aerocover.mission.replay import replay
+from aerocover.mission.sorties import vertical_time
+from aerocover.mission.wpl import read_wpl
+from fieldplan_support import footprints
+
+L93 = pyproj.Transformer.from_crs(4326, 2154, always_xy=True)
+GEOD = pyproj.Geod(ellps="WGS84")
+BASE = (-0.29196, 45.51577)
+# a given grid angle and the lawnmower: a parcel in a fraction of a second, the same every run
+FAST = ["--altitude", "40", "--grid-angle", "0", "--pattern", "lawnmower", "--time-limit", "1", "--tour-iterations", "400"]
+MISSION_FILES = ("mission.plan", "mission.waypoints", "mission.kml", "mission.geojson", "waypoints.csv")
+
+
+def _parcel(k: int, cols: int = 4) -> Polygon:
+    """The k-th parcel of a holding in western France: 70 to 110 m by 50 m, in rows about 110 m apart."""
+    lon = -0.2950 + 0.0016 * (k % cols)
+    lat = 45.5150 + 0.0010 * (k // cols)
+    w = (70 + 4 * (k % 11)) / (111_320 * np.cos(np.radians(lat)))
+    return box(lon, lat, lon + w, lat + 50 / 111_130)
+
+
+def _layer(path: Path, polys, codes=None) -> Path:
+    """A GeoPackage of the parcels in Lambert-93, each with a code and a name."""
+    geoms = np.array([shapely.to_wkb(shapely.transform(p, lambda xy: np.column_stack(L93.transform(xy[:, 0], xy[:, 1]))))
+                      for p in polys], dtype=object)
+    codes = codes or [f"V{k + 1:02d}" for k in range(len(polys))]
+    names = [f"vines {c}" for c in codes]
+    pyogrio.raw.write(str(path), geoms, [np.array(codes, dtype=object), np.array(names, dtype=object)],
+                      fields=["code", "name"], geometry_type="Polygon", crs="EPSG:2154", driver="GPKG", layer="parcels")
+    return path
+
+
+def _tour(layer: Path, out: Path, *extra: str, base=BASE) -> int:
+    return main(["tour", str(layer), "--base", f"{base[0]},{base[1]}", "--out", str(out), "--id-field", "code", *FAST, *extra])
+
+
+def _positions(items):
+    """Lon/lat of the take-off, every waypoint and the landing of a mission's items, in flight order."""
+    return np.array([(it.params[5], it.params[4]) for it in items if it.command in (16, 21, 22)])
+
+
+def _metres(lonlat, epsg):
+    t = pyproj.Transformer.from_crs(4326, epsg, always_xy=True)
+    x, y = t.transform(lonlat[:, 0], lonlat[:, 1])
+    return np.column_stack([x, y])
+
+
+@pytest.fixture(scope="module")
+def holding(tmp_path_factory):
+    """Six parcels round a base, flown with 8-minute batteries of which 1 is kept: a few parcels a battery."""
+    d = tmp_path_factory.mktemp("holding")
+    polys = [_parcel(k, cols=3) for k in range(6)]
+    layer = _layer(d / "vines.gpkg", polys)
+    out = d / "tour"
+    assert _tour(layer, out, "--endurance", "8", "--reserve", "1") == 0
+    return layer, polys, out
+
+
+def test_every_parcel_is_photographed_by_the_missions_as_written(holding):
+    layer, polys, out = holding
+    proj = utm_for(*BASE)
+    cam = survey(camera_from_arg("phantom4rtk"), altitude_m=40.0)
+    photos = []
+    for folder in sorted(out.glob("sortie*")):
+        photos.append(replay(read_wpl((folder / "mission.waypoints").read_text()), proj))
+    xy = np.vstack([p.xy for p in photos])
+    heading = np.concatenate([p.heading_deg for p in photos])
+    shots = [footprints(xy[k], cam.footprint_along_m, cam.footprint_across_m, heading[k])[0] for k in range(len(xy))]
+    seen = shapely.union_all(shots)
+    for poly in polys:
+        m = shapely.Polygon(_metres(np.asarray(poly.exterior.coords), proj.epsg))
+        assert m.difference(seen).area < 1e-6 * m.area
+    doc = json.loads((out / "tour.json").read_text())
+    assert all(p["views_min"] >= 5 for p in doc["parcels"])  # five photos see every point, edges included
+
+
+def test_every_sortie_fits_the_battery_and_the_range(holding):
+    layer, polys, out = holding
+    rows = list(csv.DictReader(open(out / "tour.csv")))
+    flight = make_flight("arducopter", 5.0)
+    epsg = utm_for(*BASE).epsg
+    assert len(rows) == len(list(out.glob("sortie*")))
+    for row in rows:
+        items = read_wpl((out / f"sortie{row['sortie']}" / "mission.waypoints").read_text())
+        ll = _positions(items)
+        assert np.allclose(ll[0], BASE, atol=1e-7) and np.allclose(ll[-1], BASE, atol=1e-7)
+        _, _, dist = GEOD.inv(np.full(len(ll), BASE[0]), np.full(len(ll), BASE[1]), ll[:, 0], ll[:, 1])
+        assert dist.max() <= 500.0 and abs(dist.max() - float(row["max_distance_m"])) < 0.5
+        xy = _metres(ll[:-1], epsg)  # take-off, the waypoints, above the landing point
+        seconds = vertical_time(40.0) + flight.time(xy)
+        assert seconds <= 7 * 60 + 1e-6
+        assert abs(seconds / 60 - float(row["minutes"])) < 0.01
+        assert len(items) + 1 <= 650
+    doc = json.loads((out / "tour.json").read_text())
+    assert doc["batteries"] == len(rows) < doc["alone"]["batteries"] == 6
+    assert sorted(p for r in rows for p in r["parcels"].split(";")) == [f"V{k + 1:02d}" for k in range(6)]
+    assert abs(doc["total_min"] - sum(float(r["minutes"]) for r in rows)) < 0.01
+    page = (out / "index.html").read_text()
+    assert "http" not in page.replace("http-equiv", "") and 'src="map.png"' in page
+
+
+def test_the_heading_of_each_parcel_is_held_over_its_photos(holding):
+    """Photos are taken facing their own parcel's grid, also the first after a transit from another parcel."""
+    layer, polys, out = holding
+    proj = utm_for(*BASE)
+    for folder in sorted(out.glob("sortie*")):
+        photos = replay(read_wpl((folder / "mission.waypoints").read_text()), proj)
+        assert photos.held.all()
+        summary = json.loads((folder / "summary.json").read_text())
+        assert summary["views"]["min"] >= 5
+
+
+def test_a_parcel_beyond_the_range_is_refused_by_name(tmp_path, capsys):
+    polys = [_parcel(k) for k in range(3)] + [box(-0.2850, 45.5200, -0.2840, 45.5205)]  # about 800 m north-east
+    layer = _layer(tmp_path / "far.gpkg", polys, codes=["A", "B", "C", "FAR-9"])
+    assert _tour(layer, tmp_path / "out") == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "1 parcel lies beyond --max-range 500 m" in err and "FAR-9 (vines FAR-9) reaches 814 m" in err
+    assert not (tmp_path / "out").exists()
+    assert _tour(layer, tmp_path / "out", "--max-range", "1200") == 0  # line of sight further: flown
+
+
+@pytest.mark.parametrize("args, words", [
+    ([], "--base LON,LAT is needed"),
+    (["--base", "-0.19196,45.51577"], "beyond --max-range"),  # about 8 km east
+    (["--base", "45.51577,-0.29196"], "wrong way round"),
+    (["--base", "-0.29196,45.51577", "--endurance", "10", "--reserve", "10"], "leaves nothing"),
+    (["--base", "-0.29196,45.51577", "--max-range", "-5"], "--max-range must be positive"),
+])
+def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, args, words):
+    layer = _layer(tmp_path / "v.gpkg", [_parcel(k) for k in range(2)])
+    assert main(["tour", str(layer), "--out", str(tmp_path / "out"), *FAST, *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and words in err, err
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_layer_of_one_parcel_gives_plans_mission(tmp_path, capsys):
+    layer = _layer(tmp_path / "one.gpkg", [_parcel(5)])
+    assert _tour(layer, tmp_path / "tour") == 0
+    base = f"{BASE[0]},{BASE[1]}"
+    assert main(["plan", str(layer), "--takeoff", base, "--landing", base, "--out", str(tmp_path / "plan"), *FAST[:-2]]) == 0
+    for name in MISSION_FILES + ("map.png",):
+        assert (tmp_path / "tour" / "sortie1" / name).read_bytes() == (tmp_path / "plan" / name).read_bytes(), name
+    planned = json.loads((tmp_path / "plan" / "summary.json").read_text())
+    toured = json.loads((tmp_path / "tour" / "sortie1" / "summary.json").read_text())
+    planned.pop("runtime_s"), toured.pop("runtime_s")
+    assert toured["field"].pop("source") == "one.gpkg (parcel V01)" and planned["field"].pop("source") == "one.gpkg"
+    assert toured == planned
+    doc = json.loads((tmp_path / "tour" / "tour.json").read_text())
+    assert doc["batteries"] == doc["alone"]["batteries"] == 1 and doc["sorties"][0]["as_plan"]
+
+
+def test_the_same_seed_gives_the_same_files(tmp_path):
+    layer = _layer(tmp_path / "v.gpkg", [_parcel(k, cols=3) for k in range(5)])
+    for out in ("a", "b"):
+        assert _tour(layer, tmp_path / out, "--endurance", "6", "--seed", "3") == 0
+    a = sorted(p.relative_to(tmp_path / "a") for p in (tmp_path / "a").rglob("*") if p.is_file())
+    b = sorted(p.relative_to(tmp_path / "b") for p in (tmp_path / "b").rglob("*") if p.is_file())
+    assert a == b and len(a) > 10
+    for rel in a:
+        x, y = (tmp_path / "a" / rel).read_bytes(), (tmp_path / "b" / rel).read_bytes()
+        if rel.name == "summary.json":  # plan's own summary, where a sortie flies one parcel as plan does, has its run time
+            x, y = (json.loads(v) for v in (x, y))
+            x.pop("runtime_s", None), y.pop("runtime_s", None)
+        assert x == y, rel
+
+
+def test_a_parcel_larger_than_a_battery_is_cut_and_its_last_piece_shares(tmp_path):
+    big = box(-0.2950, 45.5150, -0.2950 + 130 / 78_000, 45.5150 + 100 / 111_130)  # 1.3 ha: two batteries of 5 min
+    polys = [big] + [_parcel(k) for k in (2, 3, 6)]
+    layer = _layer(tmp_path / "big.gpkg", polys, codes=["BIG", "S1", "S2", "S3"])
+    out = tmp_path / "out"
+    assert _tour(layer, out, "--endurance", "5") == 0
+    doc = json.loads((out / "tour.json").read_text())
+    big_sorties = [s for s in doc["sorties"] if "BIG" in s["parcels"]]
+    assert len(big_sorties) >= 2
+    shared = [s for s in big_sorties if len(s["parcels"]) > 1]
+    whole = [s for s in big_sorties if len(s["parcels"]) == 1]
+    assert shared and whole and all(s["minutes"] <= 5.0 for s in doc["sorties"])
+    assert doc["batteries"] < doc["alone"]["batteries"]
+    # every photo the parcel needs is taken once: its pieces' photos add up to plan's
+    assert sum(s["photos"] for s in doc["sorties"]) == sum(
+        json.loads((out / s["folder"] / "summary.json").read_text())["route"]["photos"] for s in doc["sorties"])
+
+
+def test_transits_go_round_an_exclude_zone_at_the_transit_altitude(tmp_path):
+    polys = [_parcel(0), _parcel(2)]  # two parcels with a gap between them
+    layer = _layer(tmp_path / "two.gpkg", polys, codes=["W", "E"])
+    zone = box(-0.29345, 45.5145, -0.29275, 45.5158)  # across the gap and the straight way between them
+    (tmp_path / "zone.geojson").write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {}, "geometry": shapely.geometry.mapping(zone)}]}))
+    out = tmp_path / "out"
+    assert _tour(layer, out, "--endurance", "10", "--exclude", str(tmp_path / "zone.geojson"), "--transit-altitude", "60",
+                 base=(-0.29310, 45.51400)) == 0
+    epsg = utm_for(-0.29310, 45.51400).epsg
+    zone_m = shapely.Polygon(_metres(np.asarray(zone.exterior.coords), epsg))
+    rows = list(csv.DictReader(open(out / "tour.csv")))
+    assert len(rows) == 1 and rows[0]["parcels"].count(";") == 1
+    items = read_wpl((out / "sortie1" / "mission.waypoints").read_text())
+    pos = [it for it in items if it.command in (16, 21, 22)]
+    xy = _metres(np.array([(it.params[5], it.params[4]) for it in pos]), epsg)
+    assert not shapely.LineString(xy).intersects(zone_m)
+    alts = np.array([it.params[6] for it in pos])
+    assert pos[0].params[6] == 60.0 and set(np.round(alts[1:-1], 6)) == {40.0, 60.0}
+    # photos only at the survey altitude: every camera command follows a waypoint at 40 m
+    for k, it in enumerate(items):
+        if it.command == 206:
+            prev = next(items[j] for j in range(k - 1, -1, -1) if items[j].command == 16)
+            assert prev.params[6] == 40.0
+
+
+def test_the_routers_times_bound_the_exact_ones(tmp_path):
+    """What the router adds up (pieces timed from rest to rest, the overhead once) is never less than the sortie's time."""
+    from aerocover.tour import plan_tour
+    from aerocover.tour.route import UNITS_PER_S, lower_bound, nearest_neighbour
+
+    layer = _layer(tmp_path / "v.gpkg", [_parcel(k) for k in range(6)])
+    tour = plan_tour(layer, BASE, id_field="code", altitude_m=40.0, grid_angle=0.0, pattern="lawnmower",
+                     endurance_min=7.0, iterations=300)
+    model = tour.model
+    for r in tour.routing.routes:
+        legs = {tour.services[model.options[c][0]].parcel.id for c in r}
+        sortie = next(s for s in tour.sorties if set(s.parcels) == legs)
+        assert model.route_units(list(r)) / UNITS_PER_S >= sortie.time_s - 1e-6
+    nn = nearest_neighbour(model)
+    assert sorted(model.options[c][0] for r in nn for c in r) == list(range(6))
+    assert all(model.route_units(r) <= model.limit for r in nn)
+    batteries, seconds = lower_bound(model)
+    routed = sum(model.route_cost(list(r)) for r in tour.routing.routes) / UNITS_PER_S
+    assert batteries <= tour.batteries and seconds <= routed
+    assert len(tour.routing.routes) <= len(nn)
+
+
+def test_each_parcel_is_photographed_facing_its_own_grid(tmp_path):
+    """Two parcels whose grids lie at different angles: every photo, the first after the transit too, faces its own."""
+    from shapely import affinity
+
+    west = _parcel(0)
+    east = affinity.rotate(_parcel(2), 35, origin="centroid")
+    layer = _layer(tmp_path / "two.gpkg", [west, east], codes=["W", "E"])
+    out = tmp_path / "out"
+    args = [a if a != "0" else "auto" for a in FAST]  # each parcel's own grid angle
+    assert main(["tour", str(layer), "--base", f"{BASE[0]},{BASE[1]}", "--out", str(out), "--id-field", "code",
+                 "--endurance", "10", *args]) == 0
+    doc = json.loads((out / "tour.json").read_text())
+    angle = {p["id"]: p["grid_angle_deg"] for p in doc["parcels"]}
+    assert abs((angle["W"] - angle["E"] + 90) % 180 - 90) > 10
+    assert doc["batteries"] == 1
+    proj = utm_for(*BASE)
+    parcels = {k: shapely.Polygon(_metres(np.asarray(p.exterior.coords), proj.epsg)) for k, p in (("W", west), ("E", east))}
+    photos = replay(read_wpl((out / "sortie1" / "mission.waypoints").read_text()), proj)
+    for xy, heading in zip(photos.xy, photos.heading_deg):
+        near = min(parcels, key=lambda k: parcels[k].distance(shapely.Point(*xy)))
+        assert abs((heading - angle[near] + 180) % 360 - 180) < 0.5
