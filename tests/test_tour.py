@@ -233,6 +233,10 @@ def test_transits_go_round_an_exclude_zone_at_the_transit_altitude(tmp_path):
     assert not shapely.LineString(xy).intersects(zone_m)
     alts = np.array([it.params[6] for it in pos])
     assert pos[0].params[6] == 60.0 and set(np.round(alts[1:-1], 6)) == {40.0, 60.0}
+    table = list(csv.DictReader(open(out / "sortie1" / "waypoints.csv")))
+    roles = {(r["role"], r["altitude_m"]) for r in table}
+    assert ("transit", "60.00") in roles and ("detour", "60.00") in roles and ("photo", "40.00") in roles
+    assert not any(r["role"] == "photo" and r["altitude_m"] != "40.00" for r in table)
     # photos only at the survey altitude: every camera command follows a waypoint at 40 m
     for k, it in enumerate(items):
         if it.command == 206:

@@ -17,7 +17,7 @@ from xml.sax.saxutils import escape
 import numpy as np
 from shapely.geometry import MultiPolygon
 
-from .waypoints import TERRAIN
+from .waypoints import TERRAIN, TRANSIT
 
 if TYPE_CHECKING:
     from .pipeline import FieldPlan
@@ -76,6 +76,8 @@ def kml_text(plan: "FieldPlan") -> str:
         point = f"<Point><altitudeMode>{mode}</altitudeMode><coordinates>{lon:.8f},{lat:.8f},{z:.2f}</coordinates></Point>"
         if cell == TERRAIN:
             wps.append(_placemark(str(k + 1), point, "transit", "added to follow the terrain, no photo"))
+        elif cell == TRANSIT:
+            wps.append(_placemark(str(k + 1), point, "transit", "to or from the transit altitude between parcels, no photo"))
         elif cell < 0:
             wps.append(_placemark(str(k + 1), point, "transit", "detour around a no-fly hole, no photo"))
         else:

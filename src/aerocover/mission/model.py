@@ -42,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .waypoints import NONE, RUN_RESUME, RUN_START, STYLES, TERRAIN, item_count, shoots
+from .waypoints import NONE, RUN_RESUME, RUN_START, STYLES, TERRAIN, TRANSIT, item_count, shoots
 
 NAV_WAYPOINT = 16
 NAV_LAND = 21
@@ -103,7 +103,8 @@ class Mission:
         Lon/lat of each waypoint in flight order.
     cells : (k,) int array
         Cell at each waypoint; -1 (:data:`~.waypoints.DETOUR`) for a detour point around a no-fly hole,
-        -2 (:data:`~.waypoints.TERRAIN`) for one added to follow the ground.
+        -2 (:data:`~.waypoints.TERRAIN`) for one added to follow the ground, -3 (:data:`~.waypoints.TRANSIT`) for
+        one where a tour climbs to or descends from its transit altitude.
     action : (k,) int array
         The camera's action at each waypoint (:mod:`.waypoints`).
     step_m : (k,) float array
@@ -229,7 +230,8 @@ class Mission:
         rows = zip(self.lonlat.tolist(), self.cells.tolist(), self.action.tolist(), self.step_m.tolist(),
                    self.waypoint_altitudes().tolist())
         for k, ((lon, lat), cell, action, step, z) in enumerate(rows):
-            kind = "photo" if shoots(action) else ("transit" if cell >= 0 else ("terrain" if cell == TERRAIN else "detour"))
+            kind = "photo" if shoots(action) else ("transit" if cell >= 0 or cell == TRANSIT else
+                                                   ("terrain" if cell == TERRAIN else "detour"))
             out.append(Item(NAV_WAYPOINT, f, (0.0, 0.0, 0.0, NAN, lat, lon, z), kind, cell, k))
             camera = self._camera(action, step, cell, k)
             if camera is not None:

@@ -2,7 +2,7 @@
 
 ``role`` is ``takeoff``, ``photo`` (the camera acts there: a photo, and in
 a compact mission the start or stop of shooting by distance), ``transit``
-(no photo), ``detour`` (around a no-fly hole), ``terrain`` (added to follow
+(no photo; in a tour also where it climbs to or descends from its transit altitude), ``detour`` (around a no-fly hole), ``terrain`` (added to follow
 the ground, no photo) or ``landing``; ``trigger_step_m`` is the distance
 between photos of the run a waypoint starts; ``altitude_m`` is in the
 mission's frame. A mission that follows a DEM has two more columns, the
@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .model import FRAME_GLOBAL_RELATIVE_ALT
-from .waypoints import TERRAIN
+from .waypoints import TERRAIN, TRANSIT
 
 if TYPE_CHECKING:
     from .pipeline import FieldPlan
@@ -53,7 +53,7 @@ def csv_text(plan: "FieldPlan") -> str:
     rows = zip(mission.lonlat.tolist(), mission.cells.tolist(), mission.photo.tolist(), mission.step_m.tolist(),
                mission.waypoint_altitudes().tolist())
     for k, ((lon, lat), cell, shot, step, z) in enumerate(rows, start=1):
-        role = "photo" if shot else ("transit" if cell >= 0 else ("terrain" if cell == TERRAIN else "detour"))
+        role = "photo" if shot else ("transit" if cell >= 0 or cell == TRANSIT else ("terrain" if cell == TERRAIN else "detour"))
         row(k, role, lon, lat, z, cell, step)
     row(len(mission.cells) + 1, "landing", *mission.landing, landing_alt)
     return buf.getvalue()

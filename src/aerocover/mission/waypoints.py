@@ -41,9 +41,10 @@ STYLES = ("compact", "per-cell")
 #: whose first photo an earlier sortie took).
 NONE, SHOT, RUN_START, RUN_END, RUN_RESUME = 0, 1, 2, 3, 4
 
-#: The cell of a waypoint that is no cell's visit: a detour point around a no-fly hole, or a point added
-#: where the ground under a leg departs from it (:mod:`aerocover.terrain`).
-DETOUR, TERRAIN = -1, -2
+#: The cell of a waypoint that is no cell's visit: a detour point around a no-fly hole, a point added
+#: where the ground under a leg departs from it (:mod:`aerocover.terrain`), or a point above a parcel's entry
+#: or exit where a tour climbs to or descends from its transit altitude (:mod:`aerocover.tour`).
+DETOUR, TERRAIN, TRANSIT = -1, -2, -3
 
 # relative tolerance of "the same heading": grid moves are exact up to rounding of the projection
 _COLLINEAR = 1e-6
@@ -59,7 +60,8 @@ class Waypoints:
         Metres in the field's UTM zone.
     cells : (k,) int array
         The cell at each waypoint, :data:`DETOUR` (-1) for a detour point around a no-fly hole,
-        :data:`TERRAIN` (-2) for one added to follow the ground.
+        :data:`TERRAIN` (-2) for one added to follow the ground, :data:`TRANSIT` (-3) for one where a tour
+        changes to or from its transit altitude.
     action : (k,) int array
         :data:`NONE`, :data:`SHOT`, :data:`RUN_START`, :data:`RUN_END` or :data:`RUN_RESUME`.
     step_m : (k,) float array

@@ -39,7 +39,7 @@ from ..mission.model import Mission
 from ..mission.pipeline import FieldPlan, mission_from
 from ..mission.route import Route
 from ..mission.sorties import Sortie, vertical_time
-from ..mission.waypoints import DETOUR, Waypoints
+from ..mission.waypoints import DETOUR, TRANSIT, Waypoints
 from ..views import count_views, field_samples, view_stats
 from .services import Option, Service, Setup, transit
 
@@ -219,25 +219,27 @@ def assemble(legs: list[tuple[Service, Option, str]], setup: Setup, zones, *, fi
     out_legs = []
 
     def transit_points(a, b, first_at=None, last_at=None):
+        """The way from ``a`` to ``b``, and its waypoints: detours, and where the transit altitude is reached and left."""
         pts = transit(a, b, zones)
-        inner = pts[1:-1]
-        xy = [inner]
-        if split and last_at is not None:
-            xy.insert(0, last_at[None])  # climb above the exit just flown
-        if split and first_at is not None:
-            xy.append(first_at[None])  # above the next entry, before descending to it
-        xy = np.vstack([x.reshape(-1, 2) for x in xy]) if xy else np.zeros((0, 2))
-        return pts, xy
+        inner = pts[1:-1].reshape(-1, 2)
+        xy, cells = [inner], [np.full(len(inner), DETOUR)]
+        if split and last_at is not None:  # climb above the exit just flown
+            xy.insert(0, last_at[None])
+            cells.insert(0, [TRANSIT])
+        if split and first_at is not None:  # above the next entry, before descending to it
+            xy.append(first_at[None])
+            cells.append([TRANSIT])
+        return pts, np.vstack(xy), np.concatenate(cells).astype(np.int64)
 
     for j, (svc, opt, piece) in enumerate(legs):
         w = _shift(opt.waypoints, offset[id(svc)])
         if fixed:
-            pts, xy = np.zeros((0, 2)), np.zeros((0, 2))
+            pts, xy, cells = np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0, dtype=np.int64)
         else:
-            pts, xy = transit_points(prev, w.xy[0], first_at=w.xy[0], last_at=None if j == 0 else prev)
+            pts, xy, cells = transit_points(prev, w.xy[0], first_at=w.xy[0], last_at=None if j == 0 else prev)
             transits.append(pts)
         if len(xy):
-            parts.append(_plain(xy, setup))
+            parts.append(_plain(xy, cells, setup))
             leg_of.append(np.full(len(xy), -1))
             alt.append(np.full(len(xy), h_t))
         parts.append(w)
@@ -247,10 +249,10 @@ def assemble(legs: list[tuple[Service, Option, str]], setup: Setup, zones, *, fi
         prev = w.xy[-1]
         out_legs.append(Leg(services.index(svc), svc.parcel.id, opt.name, piece, opt.waypoints, float(t.seconds(opt.waypoints.xy))))
     if not fixed:
-        pts, xy = transit_points(prev, base, last_at=prev)
+        pts, xy, cells = transit_points(prev, base, last_at=prev)
         transits.append(pts)
         if len(xy):
-            parts.append(_plain(xy, setup))
+            parts.append(_plain(xy, cells, setup))
             leg_of.append(np.full(len(xy), -1))
             alt.append(np.full(len(xy), h_t))
     w = _concat(parts, setup)
@@ -279,10 +281,10 @@ def assemble(legs: list[tuple[Service, Option, str]], setup: Setup, zones, *, fi
     return sortie
 
 
-def _plain(xy: np.ndarray, setup: Setup) -> Waypoints:
-    """Transit waypoints: no cell, no photo."""
+def _plain(xy: np.ndarray, cells: np.ndarray, setup: Setup) -> Waypoints:
+    """Transit waypoints (:data:`~aerocover.mission.waypoints.DETOUR` or ``TRANSIT``): no photo."""
     k = len(xy)
-    return Waypoints(np.asarray(xy, dtype=float).reshape(-1, 2), np.full(k, DETOUR, dtype=np.int64), np.zeros(k, dtype=np.int8),
+    return Waypoints(np.asarray(xy, dtype=float).reshape(-1, 2), np.asarray(cells, dtype=np.int64), np.zeros(k, dtype=np.int8),
                      np.zeros(k), np.zeros(max(k - 1, 0), dtype=bool), np.zeros(0, dtype=np.int64), np.zeros((0, 2)),
                      setup.style, setup.held)
 
