@@ -6,8 +6,8 @@ The layers are made from real boundaries, without downloads: the shared
 fields and the world fields of at most 3.5 ha (the size of vineyard, orchard
 and smallholding parcels), each read with :func:`aerocover.field.read_field`,
 kept whole (no scaling, no clipping) and moved in metres (translated, and
-for the second and third use of a boundary turned by a quarter or a half
-turn) to lie within 500 m of a base, at least 10 m apart. Positions are
+each use of a boundary after its first turned by a further quarter turn)
+to lie within 500 m of a base, at least 10 m apart. Positions are
 taken nearest the base first, on a spiral of candidates, so that the layer
 is a compact holding as the French RPG shows them. Each layer is a
 GeoPackage (pyogrio) whose attributes keep every parcel's source file,
@@ -84,7 +84,7 @@ def pool() -> list[tuple[str, object, dict]]:
 
 
 def layout(n: int) -> list[tuple[str, object, dict]]:
-    """``n`` parcels: the pool's boundaries in turn (a quarter and a half turn for their second and third use),
+    """``n`` parcels: the pool's boundaries in turn (a further quarter turn for each use after the first),
     placed nearest the base first, whole and apart, within :data:`REACH_M` of it.
 
     Beyond 15 parcels only the boundaries of at most 1.5 ha are used again and again: 30 parcels of the whole
@@ -199,8 +199,9 @@ def table(rows: list[dict], command: str) -> str:
         "## Many small parcels from one base (`benchmarks/tour.py`)",
         "",
         f"`{command}` ({platform.python_implementation()} {platform.python_version()}, 2 shared cores). Layers of real",
-        "boundaries of at most 3.5 ha (the shared and world fields, each kept whole, moved to lie within 500 m of a base",
-        "and at least 10 m apart; a boundary's second and third use turned by a quarter and a half turn), camera",
+        "boundaries of at most 3.5 ha (the shared and world fields; for 30 parcels the five of at most 1.5 ha, thirty",
+        "larger ones do not fit), each kept whole, moved to lie within 500 m of a base and at least 10 m apart, each use",
+        "of a boundary after its first turned by a further quarter turn; camera",
         "phantom4rtk at 60 m, 25-minute batteries with 5 kept (20 min a sortie, climb and descent included), the planner",
         "`auto` with the time limit, seed 0. *Alone*: each parcel flown alone from the base, as `aerocover plan --takeoff",
         "BASE --landing BASE` (and `batch` with the base as every take-off and landing) flies it. *NN*: the parcels taken",

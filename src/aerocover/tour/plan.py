@@ -241,9 +241,10 @@ def plan_tour(parcels: str | os.PathLike, base, *, layer: str | None = None, whe
         raise InputError("could not find sorties that keep the battery and the items: the flight model is not additive enough")
     ordered = order_sorties(model, services, routing.routes, sorties, setup, zones)
     ordered = as_plan(ordered, services, setup, t0)
-    warnings = check_reach(ordered, setup)
+    check_reach(ordered, setup)
     photos = Photos.join(replay(s.mission.items(), b.projection, speed_m_s=s.mission.speed_m_s) for s in ordered)
     views = parcel_views(services, photos, setup)
+    warnings = views_warnings(services, views, setup)
     plans = tuple(s.plan if s.plan is not None else sortie_plan(s, k + 1, services, setup, photos, source=str(parcels))
                   for k, s in enumerate(ordered))
     bound = lower_bound(model)
@@ -352,14 +353,26 @@ def parcel_plan(svc: Service, setup: Setup, started: float) -> FieldPlan:
     )
 
 
-def check_reach(sorties: list[TourSortie], setup: Setup) -> list[str]:
+def views_warnings(services: list[Service], views: dict, setup: Setup) -> list[str]:
+    """Where a parcel is seen by fewer photos than asked, as the missions take them (a field too thin, a no-fly zone)."""
+    out = []
+    if setup.cells != "photos":
+        return out
+    for svc in services:
+        v = views.get(svc.parcel.id)
+        if v is not None and v.short_share > 0:
+            out.append(f"parcel {svc.parcel.label}: {100 * v.short_share:.2f} % of it is seen by fewer than"
+                       f" {setup.min_views} photos (at least {v.min})")
+    return out
+
+
+def check_reach(sorties: list[TourSortie], setup: Setup) -> None:
     """Refuse a sortie with a waypoint beyond the range (a detour round a no-fly zone that leads out of it)."""
     for k, s in enumerate(sorties):
         if s.max_distance_m > setup.max_range_m + 1e-6:
             raise InputError(f"sortie {k + 1} ({', '.join(dict.fromkeys(s.parcels))}) would fly {s.max_distance_m:.0f} m"
                              f" from the base, beyond --max-range {setup.max_range_m:g} m, to go round a no-fly zone;"
                              " fly from another base")
-    return []
 
 
 def parcel_views(services: list[Service], photos: Photos, setup: Setup) -> dict:

@@ -29,7 +29,6 @@ from pathlib import Path
 from typing import Iterable
 
 import numpy as np
-import shapely
 
 from ..io import AtomicDir, OutputFolder, png_metadata, write_text_atomic, write_with_atomic
 from ..mission.pipeline import OUTPUTS, parse_formats, write_plan_files
@@ -125,7 +124,7 @@ def save_map(tour: Tour, path: str | os.PathLike, dpi: int = 120) -> None:
                 + ", ".join(dict.fromkeys(s.parcels)))
     ax.scatter([0], [0], s=120, marker="*", color="#fdd835", ec="black", zorder=7, label="base")
     ax.set_aspect("equal", adjustable="box")
-    lim = max(r, max((s.max_distance_m for s in tour.sorties), default=r)) * 1.05
+    lim = max([s.max_distance_m for s in tour.sorties] + [p.reach_m for p in tour.parcels] + [1.0]) * 1.12
     ax.set_xlim(-lim, lim)
     ax.set_ylim(-lim, lim)
     ax.set_xlabel("east of the base, m")

@@ -53,7 +53,7 @@ from ..errors import InputError
 from ..mission.detour import MARGIN_M
 from .services import Service, Setup, transit
 
-__all__ = ["TourModel", "Routing", "build_model", "solve_model", "nearest_neighbour", "lower_bound"]
+__all__ = ["TourModel", "Routing", "build_model", "check_routes", "solve_model", "nearest_neighbour", "lower_bound"]
 
 #: Whole units of a second PyVRP's integers count.
 UNITS_PER_S = 10

@@ -96,10 +96,10 @@ class Timing:
     def seconds(self, points) -> float:
         return float(self.flight.time(np.asarray(points, dtype=float).reshape(-1, 2)))
 
-    def piece(self, points, first: bool = False) -> float:
-        """Seconds the router counts for one piece of a sortie (a transit or a coverage)."""
+    def piece(self, points) -> float:
+        """Seconds the router counts for a piece of a sortie after its first (a transit or a coverage)."""
         t = self.seconds(points)
-        if self.split or first or t <= 0.0:
+        if self.split or t <= 0.0:
             return t
         return max(t - self.overhead, 0.0)
 
