@@ -287,3 +287,22 @@ def test_each_parcel_is_photographed_facing_its_own_grid(tmp_path):
     for xy, heading in zip(photos.xy, photos.heading_deg):
         near = min(parcels, key=lambda k: parcels[k].distance(shapely.Point(*xy)))
         assert abs((heading - angle[near] + 180) % 360 - 180) < 0.5
+
+
+def test_a_rerun_replaces_its_own_files_and_never_a_users(tmp_path, capsys):
+    layer = _layer(tmp_path / "v.gpkg", [_parcel(k) for k in range(4)])
+    out = tmp_path / "out"
+    assert _tour(layer, out, "--endurance", "5") == 0
+    before = sorted(p.name for p in out.glob("sortie*"))
+    assert len(before) >= 2
+    (out / "notes.txt").write_text("the farmer's own notes\n")
+    assert _tour(layer, out, "--endurance", "30") == 0  # one battery now: the other sorties' folders go
+    assert sorted(p.name for p in out.glob("sortie*")) == ["sortie1"]
+    assert (out / "notes.txt").read_text() == "the farmer's own notes\n"
+    capsys.readouterr()
+    (out / "tour.csv").write_text("mine\n")  # a file aerocover did not write, where it would write one
+    assert _tour(layer, out, "--endurance", "30") == 2
+    assert "did not write" in capsys.readouterr().err and (out / "tour.csv").read_text() == "mine\n"
+    base = f"{BASE[0]},{BASE[1]}"
+    assert main(["plan", str(layer), "--where", "code = 'V01'", "--takeoff", base, "--out", str(out), *FAST[:-2]]) == 2
+    assert "not of this field" in capsys.readouterr().err

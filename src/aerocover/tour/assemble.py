@@ -132,7 +132,13 @@ class SortiePlan(FieldPlan):
     tour_summary: dict = dc_field(default_factory=dict)
 
     def summary(self) -> dict:
-        return dict(self.tour_summary, views=self.views_summary())
+        views = self.views_summary()
+        if views is not None:
+            views["note"] = ("photos of the whole tour replayed from its missions' items as ArduPilot takes them (a parcel"
+                             " cut into pieces is seen by its other sorties' photos too), each footprint centred and"
+                             " oriented as the camera faces there; points of this sortie's parcels every"
+                             f" {views['spacing_m']:g} m")
+        return dict(self.tour_summary, views=views)
 
 
 @dataclass(frozen=True, eq=False)
