@@ -42,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .waypoints import NONE, RUN_RESUME, RUN_START, STYLES, TERRAIN, item_count, shoots
+from .waypoints import NONE, RUN_RESUME, RUN_START, STYLES, TERRAIN, TRANSIT, item_count, shoots
 
 NAV_WAYPOINT = 16
 NAV_LAND = 21
@@ -103,7 +103,8 @@ class Mission:
         Lon/lat of each waypoint in flight order.
     cells : (k,) int array
         Cell at each waypoint; -1 (:data:`~.waypoints.DETOUR`) for a detour point around a no-fly hole,
-        -2 (:data:`~.waypoints.TERRAIN`) for one added to follow the ground.
+        -2 (:data:`~.waypoints.TERRAIN`) for one added to follow the ground, -3 (:data:`~.waypoints.TRANSIT`) for
+        one where a tour climbs to or descends from its transit altitude.
     action : (k,) int array
         The camera's action at each waypoint (:mod:`.waypoints`).
     step_m : (k,) float array
@@ -125,6 +126,11 @@ class Mission:
     heading_deg : float, optional
         The bearing from true north the camera is held on (the grid's), by a ``CONDITION_YAW``
         after every waypoint; ``None``: the vehicle faces along its path, as the autopilot does by default.
+        It is the bearing of the first ``CONDITION_YAW``, given before the first waypoint.
+    headings_deg : (k,) array, optional
+        Where the bearing changes along the mission (a tour over parcels laid at different grid angles,
+        :mod:`aerocover.tour`): the bearing of the ``CONDITION_YAW`` after each waypoint, held on the leg
+        that leaves it. ``None``: ``heading_deg`` after every waypoint.
     """
 
     name: str
@@ -146,9 +152,13 @@ class Mission:
     frame: int = FRAME_GLOBAL_RELATIVE_ALT
     home_alt_m: float = 0.0
     heading_deg: float | None = None
+    headings_deg: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         from ..errors import InputError
+
+        if self.headings_deg is not None and (self.heading_deg is None or len(self.headings_deg) != len(self.lonlat)):
+            raise InputError("a mission's headings need its first heading and one bearing per waypoint")
 
         if self.frame not in POSITION_FRAMES:
             raise InputError(f"position frame must be one of {POSITION_FRAMES}, not {self.frame!r}")
@@ -220,13 +230,16 @@ class Mission:
         rows = zip(self.lonlat.tolist(), self.cells.tolist(), self.action.tolist(), self.step_m.tolist(),
                    self.waypoint_altitudes().tolist())
         for k, ((lon, lat), cell, action, step, z) in enumerate(rows):
-            kind = "photo" if shoots(action) else ("transit" if cell >= 0 else ("terrain" if cell == TERRAIN else "detour"))
+            kind = "photo" if shoots(action) else ("transit" if cell >= 0 or cell == TRANSIT else
+                                                   ("terrain" if cell == TERRAIN else "detour"))
             out.append(Item(NAV_WAYPOINT, f, (0.0, 0.0, 0.0, NAN, lat, lon, z), kind, cell, k))
             camera = self._camera(action, step, cell, k)
             if camera is not None:
                 out.append(camera)
             if yaw is not None:
-                out.append(Item(yaw.command, yaw.frame, yaw.params, yaw.kind, cell, k))
+                params = yaw.params if self.headings_deg is None else \
+                    (float(self.headings_deg[k]) % 360.0, *yaw.params[1:])
+                out.append(Item(yaw.command, yaw.frame, params, yaw.kind, cell, k))
         lon, lat = self.landing
         above = alt if self.approach_alt_m is None else float(self.approach_alt_m)
         down = 0.0 if self.land_alt_m is None else float(self.land_alt_m)
