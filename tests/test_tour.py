@@ -359,3 +359,80 @@ def test_a_rerun_replaces_its_own_files_and_never_a_users(tmp_path, capsys):
     base = f"{BASE[0]},{BASE[1]}"
     assert main(["plan", str(layer), "--where", "code = 'V01'", "--takeoff", base, "--out", str(out), *FAST[:-2]]) == 2
     assert "not of this field" in capsys.readouterr().err
+
+
+def _bearings(doc: dict, polys: dict) -> dict:
+    """Each parcel's grid bearing from true north (tour.json's grid angle is in the UTM zone's frame) and outline."""
+    proj = utm_for(*BASE)
+    out = {}
+    for p in doc["parcels"]:
+        m = shapely.Polygon(_metres(np.asarray(polys[p["id"]].exterior.coords), proj.epsg))
+        c = m.centroid
+        out[p["id"]] = (p["grid_angle_deg"] + float(np.atleast_1d(proj.convergence([c.x], [c.y]))[0]), m)
+    return out
+
+
+def _facing(lonlat, bearings: dict) -> float:
+    """The grid bearing of the parcel nearest a point."""
+    xy = _metres(np.asarray(lonlat, dtype=float).reshape(1, 2), utm_for(*BASE).epsg)[0]
+    near = min(bearings, key=lambda k: bearings[k][1].distance(shapely.Point(*xy)))
+    return bearings[near][0]
+
+
+def _off(a: float, b: float) -> float:
+    return abs((a - b + 180.0) % 360.0 - 180.0)
+
+
+def test_dji_waylines_face_each_parcels_grid_over_its_photos(tmp_path):
+    """A DJI camera's tour writes mission.kmz in every sortie (in the folder's record), every photo taken facing
+    its own parcel's grid, the second parcel's as the first's; the turn between them is flown on the transit."""
+    from shapely import affinity
+    from test_dji_litchi import read_kmz
+
+    west = _parcel(0)
+    east = affinity.rotate(_parcel(2), 35, origin="centroid")
+    layer = _layer(tmp_path / "two.gpkg", [west, east], codes=["W", "E"])
+    out = tmp_path / "out"
+    args = [a if a != "0" else "auto" for a in FAST]  # each parcel's own grid angle
+    assert main(["tour", str(layer), "--base", f"{BASE[0]},{BASE[1]}", "--out", str(out), "--id-field", "code",
+                 "--endurance", "10", "--camera", "mavic3m", *args]) == 0
+    doc = json.loads((out / "tour.json").read_text())
+    assert doc["batteries"] == 1 and len(doc["sorties"][0]["parcels"]) == 2
+    record = json.loads((out / ".aerocover.json").read_text())["files"]
+    assert "sortie1/mission.kmz" in record and "sortie1/mission.plan" in record
+    bearings = _bearings(doc, {"W": west, "E": east})
+    assert _off(bearings["W"][0], bearings["E"][0]) > 10
+    kmz = read_kmz((out / "sortie1" / "mission.kmz").read_bytes())
+    assert all(p["heading"] == "smoothTransition" for p in kmz["points"])
+    angles = [p["angle"] for p in kmz["points"]]
+    faced = set()
+    for g in kmz["groups"]:
+        if any(f == "takePhoto" for f, _ in g["funcs"]):
+            for k in range(g["start"], g["end"] + 1):  # a run's photos lie on its legs: every point of it faces the grid
+                want = _facing(kmz["lonlat"][k], bearings)
+                assert _off(angles[k], want) <= 1.0, (k, angles[k], want)  # whole degrees
+                faced.add(round(want))
+    assert len(faced) == 2
+
+
+def test_litchi_sorties_keep_its_99_waypoints(tmp_path):
+    """A Litchi camera's tour cuts its sorties so that each mission.litchi.csv holds at most 99 waypoints, where the
+    tour for the MAVLink files alone puts more in one; every photo row faces its parcel's grid."""
+    polys = [_parcel(k, cols=3) for k in range(4)]
+    layer = _layer(tmp_path / "v.gpkg", polys)
+    common = ["--camera", "mini4pro", "--waypoints", "per-cell", "--endurance", "30"]
+    assert _tour(layer, tmp_path / "mavlink", *common, "--format", "plan,summary") == 0
+    free = json.loads((tmp_path / "mavlink" / "tour.json").read_text())
+    assert max(s["waypoints"] for s in free["sorties"]) > 97  # the limit binds
+    assert _tour(layer, tmp_path / "litchi", *common) == 0
+    doc = json.loads((tmp_path / "litchi" / "tour.json").read_text())
+    assert doc["batteries"] > free["batteries"]
+    assert {p for s in doc["sorties"] for p in s["parcels"]} == {f"V{k + 1:02d}" for k in range(4)}
+    bearings = _bearings(doc, {f"V{k + 1:02d}": p for k, p in enumerate(polys)})
+    for s in doc["sorties"]:
+        rows = list(csv.DictReader(open(tmp_path / "litchi" / s["folder"] / "mission.litchi.csv")))
+        assert s["waypoints"] <= 97 and len(rows) <= 99
+        for r in rows:
+            if r["actiontype1"] == "1":  # a photo here
+                want = _facing((float(r["longitude"]), float(r["latitude"])), bearings)
+                assert _off(float(r["heading(deg)"]), want) <= 0.5

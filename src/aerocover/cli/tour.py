@@ -23,7 +23,7 @@ from ..io import FolderLock, OutputFolder, check_path
 from ..mission import OUTPUTS, parse_formats
 from ..mission.pipeline import HOLES
 from . import add_verbosity
-from .plan import add_survey_arguments, positive_int, survey_options
+from .plan import add_survey_arguments, ground_station_options, positive_int, survey_options
 
 DESCRIPTION = """Plan every parcel of a layer (any vector file GDAL reads) as sorties flown from one base:
 each sortie takes off at --base, surveys one parcel or several (transiting between them at altitude,
@@ -74,7 +74,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     add_survey_arguments(p)
     o = p.add_argument_group("output")
     o.add_argument("--format", default="all", metavar="LIST",
-                   help=f"each sortie's files, a subset of: {', '.join(OUTPUTS)} (default all)")
+                   help=f"each sortie's files, a subset of: {', '.join(OUTPUTS)} (default all: as 'plan' writes them,"
+                        " with mission.kmz and mission.litchi.csv for a camera whose drone flies them)")
     o.add_argument("--overwrite", action="store_true",
                    help="replace what another layer's tour or a field's mission left in --out; files aerocover did not"
                         " write are never replaced")
@@ -89,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
     from ..tour.report import REPORTS, tour_identity
     from ..tour.route import ITERATIONS
 
-    formats = parse_formats(args.format)
+    formats = parse_formats(args.format, args.camera)
     check_path(args.out, "--out")
     if args.time_limit is not None and not args.time_limit > 0:
         raise InputError("--time-limit must be positive seconds")
@@ -106,6 +107,7 @@ def run(args: argparse.Namespace) -> int:
     kwargs = survey_options(args, None)
     for key in ("callback", "exclude", "repair", "split_missions"):
         kwargs.pop(key, None)
+    kwargs.update(ground_station_options(args, formats))  # DJI's and Litchi's speeds, checked before planning
     say = None
     if getattr(args, "verbose", 0) and not args.quiet:
         def say(line: str) -> None:

@@ -45,7 +45,10 @@ Turns
 Heading and gimbal
     ``--heading grid``: ``smoothTransition`` to the grid's bearing at every
     waypoint, the same angle everywhere, so held all along (``fixed``
-    would keep whatever yaw the aircraft has after each waypoint); the
+    would keep whatever yaw the aircraft has after each waypoint); on a
+    tour's sortie over parcels of different grids, each point's own angle,
+    that of the leg it arrives by (:func:`~.runs.held_headings`), so that
+    the turn to the next parcel's bearing is flown on the transit; the
     angle in whole degrees in [-180, 180] (DJI's tables type it as an
     int), within half a degree of the bearing the MAVLink ``CONDITION_YAW``
     holds. ``--heading track``: ``followWayline``. The gimbal is pitched to
@@ -89,7 +92,7 @@ from xml.sax.saxutils import escape
 import numpy as np
 
 from ..errors import InputError
-from .runs import Path, collinear, leg_lengths, mission_path, wrap180
+from .runs import Path, collinear, held_headings, leg_lengths, mission_path, wrap180
 from .waypoints import WaypointLimit
 
 if TYPE_CHECKING:
@@ -169,6 +172,7 @@ class Wayline:
     rth_height: float
     finish: str
     path: Path
+    headings: np.ndarray | None = None  # each point's, where they differ (a tour's parcels); else ``heading`` everywhere
 
 
 def _num(v: float, digits: int = 3) -> str:
@@ -215,11 +219,21 @@ def wayline(mission: "Mission", drone: "Drone", *, geoid_height_m: float | None 
     _, _, home = _geod_inv(mission.takeoff, mission.landing)
     finish = "goHome" if home <= HOME_M else "autoLand"
     rth = float(np.clip(math.ceil(max(float(rel.max()), float(mission.altitude_m))), *RTH_RANGE_M))
-    heading = None if mission.heading_deg is None else float(round(wrap180(mission.heading_deg)))
-    if heading == 180.0:
-        heading = -180.0
+    held = held_headings(mission, path)
+    heading = headings = None
+    if held is not None:
+        whole = np.array([_whole_degrees(h) for h in held])
+        heading = float(whole[0])
+        if (whole != whole[0]).any():
+            headings = whole
     return Wayline(path.lonlat, np.asarray(height), np.asarray(ellipsoid), np.asarray(execute), height_mode, execute_mode,
-                   turn, damping, tuple(groups), speed, heading, rth, finish, path)
+                   turn, damping, tuple(groups), speed, heading, rth, finish, path, headings)
+
+
+def _whole_degrees(bearing: float) -> float:
+    """A bearing as WPML's ``waypointHeadingAngle``: whole degrees in [-180, 180), -180 for south."""
+    out = float(round(wrap180(bearing)))
+    return -180.0 if out == 180.0 else out
 
 
 def _geod_inv(a, b):
@@ -288,11 +302,13 @@ def _mission_config(line: Wayline, drone: "Drone", mission: "Mission", template:
     return out
 
 
-def _heading(line: Wayline, tag: str) -> list[str]:
-    if line.heading is None:
+def _heading(line: Wayline, tag: str, k: int | None = None) -> list[str]:
+    """The heading of point ``k`` (``None``: the global one)."""
+    angle = line.heading if k is None or line.headings is None else float(line.headings[k])
+    if angle is None:
         body = [_el("waypointHeadingMode", "followWayline")]
     else:
-        body = [_el("waypointHeadingMode", "smoothTransition"), _el("waypointHeadingAngle", int(line.heading))]
+        body = [_el("waypointHeadingMode", "smoothTransition"), _el("waypointHeadingAngle", int(angle))]
     return [f"<wpml:{tag}>", *body, _el("waypointHeadingPathMode", "followBadArc"), f"</wpml:{tag}>"]
 
 
@@ -358,7 +374,11 @@ def template_kml(line: Wayline, drone: "Drone", mission: "Mission") -> str:
     for k, (lon, lat) in enumerate(line.lonlat.tolist()):
         body += ["<Placemark>", _point(lon, lat), _el("index", k), _el("useGlobalHeight", 0),
                  _el("ellipsoidHeight", _num(line.ellipsoid[k])), _el("height", _num(line.height[k])),
-                 _el("useGlobalSpeed", 1), _el("useGlobalHeadingParam", 1)]
+                 _el("useGlobalSpeed", 1)]
+        if line.headings is None:
+            body.append(_el("useGlobalHeadingParam", 1))
+        else:
+            body += [_el("useGlobalHeadingParam", 0), *_heading(line, "waypointHeadingParam", k)]
         if line.turn[k] == STOP:
             body.append(_el("useGlobalTurnParam", 1))
         else:
@@ -374,7 +394,7 @@ def waylines_wpml(line: Wayline, drone: "Drone", mission: "Mission") -> str:
             _el("executeHeightMode", line.execute_mode), _el("waylineId", 0), _el("autoFlightSpeed", _num(line.speed, 2))]
     for k, (lon, lat) in enumerate(line.lonlat.tolist()):
         body += ["<Placemark>", _point(lon, lat), _el("index", k), _el("executeHeight", _num(line.execute[k])),
-                 _el("waypointSpeed", _num(line.speed, 2)), *_heading(line, "waypointHeadingParam"), *_turn(line, k),
+                 _el("waypointSpeed", _num(line.speed, 2)), *_heading(line, "waypointHeadingParam", k), *_turn(line, k),
                  *_groups_at(line, k), "</Placemark>"]
     body.append("</Folder>")
     return _document(body)
@@ -433,8 +453,11 @@ def describe(plan) -> dict:
         "payload_enum": drone.wpml_payload,
         "image_format": drone.lens,
         "heights": heights,
-        "heading": "smoothTransition to the grid's bearing at every waypoint (whole degrees)"
-                   if plan.mission.heading_deg is not None else "followWayline",
+        "heading": ("followWayline" if plan.mission.heading_deg is None else
+                    "smoothTransition to the grid's bearing at every waypoint (whole degrees)"
+                    if plan.mission.headings_deg is None else
+                    "smoothTransition at every waypoint to the bearing of the grid it photographs (whole degrees),"
+                    " turned on the transits between parcels"),
         "photos": "reachPoint takePhoto at each photographed waypoint" if plan.mission.style == "per-cell" else
                   "multipleDistance takePhoto over each run (from where the MAVLink mission starts its distance trigger to"
                   " where it stops it), and reachPoint takePhoto at each run's last photo and each lone one",

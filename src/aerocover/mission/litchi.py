@@ -49,7 +49,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import InputError
-from .runs import bearings, mission_path
+from .runs import bearings, held_headings, mission_path
 from .waypoints import WaypointLimit
 
 if TYPE_CHECKING:
@@ -95,8 +95,8 @@ def rows(mission: "Mission") -> list[list[str]]:
     if not (np.isfinite(z).all() and z.min() >= lo and z.max() <= hi):
         raise InputError(f"--format litchi: altitudes {z.min():.1f} to {z.max():.1f} m above the take-off point, outside"
                          f" Litchi's {lo:g} to {hi:g} m")
-    heading = (np.full(n, float(mission.heading_deg) % 360.0) if mission.heading_deg is not None
-               else bearings(path.lonlat))
+    held = held_headings(mission, path)  # the grid's bearing, or each parcel's on a tour
+    heading = held if held is not None else bearings(path.lonlat)
     interval = np.full(n, -1.0)
     for r in path.runs:  # restarted at every point, each interval covers the one leg from its waypoint
         assert r.end == r.start + 1

@@ -220,6 +220,31 @@ def mission_path(mission, *, restart: bool = False, landing: bool = True) -> Pat
                 np.array(out_src, dtype=np.int64), np.array(out_shot, dtype=bool), tuple(runs))
 
 
+def held_headings(mission, path: Path) -> np.ndarray | None:
+    """The bearing the camera faces on arrival at each point of ``path`` (degrees in [0, 360)), ``None`` along the track.
+
+    A mission held on one grid's bearing faces it everywhere. A tour's
+    (:attr:`~.model.Mission.headings_deg`, a bearing per waypoint, held on
+    the leg that leaves it) faces, at each point, the bearing of the leg it
+    arrives by: a parcel's last photo still faces its own grid, and the
+    turn to the next parcel's bearing is flown on the transit after it,
+    where no photo is taken. Added points face their leg's bearing.
+    """
+    if mission.heading_deg is None:
+        return None
+    first = float(mission.heading_deg) % 360.0
+    if getattr(mission, "headings_deg", None) is None:
+        return np.full(len(path), first)
+    after = np.asarray(mission.headings_deg, dtype=float) % 360.0
+    out = np.empty(len(path))
+    held = first
+    for i, s in enumerate(path.source.tolist()):
+        out[i] = held
+        if s >= 0:
+            held = float(after[s])
+    return out
+
+
 def collinear(lonlat: np.ndarray, tol: float = 1e-4) -> np.ndarray:
     """For each point of a lon/lat polyline, whether the path goes straight on through it (the ends: never).
 

@@ -229,24 +229,29 @@ def plan_tour(parcels: str | os.PathLike, base, *, layer: str | None = None, whe
         services.append(plan_service(p, g, setup))
     zones = transit_zones(tour_parcels, setup)
     say("routing")
-    limit_s, capacity = setup.usable_s, setup.capacity
+    limit_s, capacity, wcap = setup.usable_s, setup.capacity, setup.max_waypoints
     for attempt in range(RETRIES + 1):
-        model = build_model(services, setup, zones, limit_s=limit_s, capacity=capacity)
+        model = build_model(services, setup, zones, limit_s=limit_s, capacity=capacity, waypoint_capacity=wcap)
         routing = solve_model(model, seed=int(plan_kwargs.get("seed", 0)), iterations=iterations,
                               time_limit_s=route_time_limit)
         check_routes(model, routing.routes)
         sorties = [assemble(route_legs(model, services, r), setup, zones) for r in routing.routes]
         over_s = max(s.time_s for s in sorties) - setup.usable_s
         over_items = max(s.items for s in sorties) - setup.max_items
-        if over_s <= 1e-6 and over_items <= 0:
+        # detours on the transits add waypoints (and items) the router's loads do not count
+        over_w = 0 if wcap is None else max(len(s.waypoints) for s in sorties) - setup.max_waypoints
+        if over_s <= 1e-6 and over_items <= 0 and over_w <= 0:
             break
         # the router's times are upper bounds, so this is rounding or a model that is not quite additive
         if over_s > 1e-6:
             limit_s -= over_s + 1.0
         if over_items > 0:
             capacity -= over_items
+        if over_w > 0:
+            wcap -= over_w
     else:  # pragma: no cover - the model's times bound the exact ones
-        raise InputError("could not find sorties that keep the battery and the items: the flight model is not additive enough")
+        raise InputError("could not find sorties that keep the battery, the items and the waypoints: the flight model is"
+                         " not additive enough")
     ordered = order_sorties(model, services, routing.routes, sorties, setup, zones)
     ordered = as_plan(ordered, services, setup, t0)
     check_reach(ordered, setup)
@@ -354,7 +359,7 @@ def parcel_plan(svc: Service, setup: Setup, started: float) -> FieldPlan:
         svc.parcel.field, setup.survey, svc.grid, svc.angle, svc.alone_route, setup.cost, takeoff=b.lonlat,
         landing=b.lonlat, takeoff_m=b.xy, landing_m=b.xy, note="take-off and landing points as given",
         trigger=setup.trigger, seed=setup.seed, started=started, style=setup.style, holes=setup.holes,
-        endurance_s=setup.usable_s, max_items=setup.max_items, split=True,
+        endurance_s=setup.usable_s, max_items=setup.max_items, split=True, waypoint_limit=setup.waypoint_limit,
         options={"planner": opts.get("planner"), "time_limit": setup.time_limit, "work": setup.work,
                  "time_limit_bound": any(c.get("time_limit_bound", False) for c in svc.tried),
                  "pattern": setup.pattern, "holes": setup.holes, "candidates": list(svc.tried)},

@@ -3,7 +3,9 @@
 ``DIR/sortieK/`` holds sortie K's mission in every format ``plan`` writes
 (:func:`~aerocover.mission.pipeline.write_plan_files`, the same code):
 ``mission.plan``, ``mission.waypoints``, ``mission.kml``,
-``mission.geojson``, ``waypoints.csv``, ``map.png`` and ``summary.json``.
+``mission.geojson``, ``waypoints.csv``, ``map.png`` and ``summary.json``, and
+for a camera whose drone flies them DJI's ``mission.kmz`` and Litchi's
+``mission.litchi.csv``.
 ``tour.csv`` has a row per sortie (its parcels in flying order, minutes,
 the share of the battery, minutes left on landing, the farthest waypoint
 from the base), ``tour.json`` the same with the totals, the parcels alone
@@ -59,8 +61,12 @@ def names(tour: Tour, formats: list[str]) -> list[str]:
 
 def write_tour(tour: Tour, out: str | os.PathLike, formats: Iterable[str] | str | None = None, *,
                overwrite: bool = False, inputs: Iterable[str | os.PathLike] = ()) -> list[Path]:
-    """Write every sortie's files and the tour's own to ``out``: all of them or, if anything fails, none."""
-    fmts = parse_formats(formats)
+    """Write every sortie's files and the tour's own to ``out``: all of them or, if anything fails, none.
+
+    ``formats`` as ``plan``'s (:func:`~aerocover.mission.pipeline.parse_formats`): ``all`` includes DJI's
+    ``mission.kmz`` and Litchi's ``mission.litchi.csv`` where the camera's drone flies them.
+    """
+    fmts = parse_formats(formats, tour.setup.survey.camera)
     out = Path(out)
     folder = OutputFolder(out, tour_identity(tour.source, tour.setup.base.lonlat), overwrite=overwrite,
                           inputs=[tour.source, *inputs])

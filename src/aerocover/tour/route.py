@@ -15,7 +15,9 @@ solution visits exactly one of them (the generalised VRP, Ghiani and
 Improta, EJOR 122, 2000, doi:10.1016/S0377-2217(99)00073-9). The edges carry
 the transit time from one client's exit to the next one's entry, round
 the no-fly zones; a parcel's mission items are a load against the
-autopilot's store, so that no sortie holds more than it stores.
+autopilot's store, so that no sortie holds more than it stores, and where
+a ground station's file holds only so many waypoints (Litchi's), its
+waypoints a second load.
 
 The objective is the fewest sorties first, then the least flight time: each
 vehicle has a fixed cost larger than any flight time a solution can save,
@@ -87,6 +89,8 @@ class TourModel:
         The mission items a sortie's waypoints may take.
     vertical : int
         The climb and descent of a sortie, counted on the edges from the base.
+    waypoints : (n,) int array, optional
+        Waypoints each client takes, where a sortie may hold at most ``waypoint_capacity`` (``None``: no limit).
     """
 
     options: tuple[tuple[int, int], ...]
@@ -98,10 +102,27 @@ class TourModel:
     limit: int
     capacity: int
     vertical: int = 0
+    waypoints: np.ndarray | None = None
+    waypoint_capacity: int | None = None
 
     @property
     def n(self) -> int:
         return len(self.options)
+
+    def loads(self, clients) -> list[int]:
+        """What a route of ``clients`` loads: its items, and its waypoints where they are limited."""
+        c = list(clients)
+        out = [int(self.items[c].sum())]
+        if self.waypoints is not None:
+            out.append(int(self.waypoints[c].sum()))
+        return out
+
+    def capacities(self) -> list[int]:
+        return [int(self.capacity)] + ([int(self.waypoint_capacity)] if self.waypoints is not None else [])
+
+    def fits(self, clients) -> bool:
+        """Whether a route of ``clients`` keeps every load within its capacity."""
+        return all(a <= b for a, b in zip(self.loads(clients), self.capacities()))
 
     def route_units(self, clients: list[int]) -> int:
         """A route's duration in the model's units (service and transit)."""
@@ -139,11 +160,11 @@ class Routing:
 
 
 def build_model(services: list[Service], setup: Setup, zones=(), *, limit_s: float | None = None,
-                capacity: int | None = None) -> TourModel:
+                capacity: int | None = None, waypoint_capacity: int | None = None) -> TourModel:
     """The :class:`TourModel` of the services, the transits round ``zones`` (metres).
 
-    ``limit_s`` and ``capacity``: tighter limits than the setup's, where a
-    sortie came out over them.
+    ``limit_s``, ``capacity`` and ``waypoint_capacity``: tighter limits than
+    the setup's, where a sortie came out over them.
     """
     t = setup.timing
     zones = list(zones)
@@ -180,8 +201,13 @@ def build_model(services: list[Service], setup: Setup, zones=(), *, limit_s: flo
         duration[a, b] = _units(secs)
     groups = tuple(tuple(c for c, (s, _) in enumerate(opts) if s == g) for g in range(len(services)))
     limit = int(math.floor((setup.usable_s if limit_s is None else limit_s) * UNITS_PER_S))
+    waypoints = wcap = None
+    if setup.max_waypoints is not None:  # the waypoints above a parcel's entry and exit too
+        waypoints = np.array([len(services[s].options[k].waypoints) + 2 * int(t.split) for s, k in opts], dtype=np.int64)
+        wcap = setup.max_waypoints if waypoint_capacity is None else int(waypoint_capacity)
     return TourModel(tuple(opts), groups, service, cost, items, duration, limit,
-                     setup.capacity if capacity is None else int(capacity), int(math.floor(t.vertical() * UNITS_PER_S)))
+                     setup.capacity if capacity is None else int(capacity), int(math.floor(t.vertical() * UNITS_PER_S)),
+                     waypoints, wcap)
 
 
 def _units(seconds: float) -> int:
@@ -208,14 +234,14 @@ def solve_model(model: TourModel, *, seed: int = 0, iterations: int = ITERATIONS
     m = pyvrp.Model()
     depot = m.add_depot(m.add_location(0.0, 0.0, name="base"))
     worst = sum(model.route_cost(r) for r in start)
-    m.add_vehicle_type(num_available=len(model.groups), capacity=[model.capacity], start_depot=depot, end_depot=depot,
+    m.add_vehicle_type(num_available=len(model.groups), capacity=model.capacities(), start_depot=depot, end_depot=depot,
                        fixed_cost=int(worst + 1), shift_duration=model.limit, unit_distance_cost=1,
                        unit_duration_cost=1, name="battery")
     groups = [m.add_client_group(required=True, name=f"parcel {g}") for g in range(len(model.groups))]
     locations = [m.locations[0]]
     for c, (s, k) in enumerate(model.options):
         loc = m.add_location(float(c), 0.0, name=f"option {s}.{k}")
-        m.add_client(loc, delivery=[int(model.items[c])], service_duration=int(model.service[c]), required=False,
+        m.add_client(loc, delivery=model.loads([c]), service_duration=int(model.service[c]), required=False,
                      group=groups[s], name=f"parcel {s} option {k}")
         locations.append(loc)
     d = model.duration
@@ -253,7 +279,7 @@ def check_routes(model: TourModel, routes) -> None:
     if groups != list(range(len(model.groups))):
         raise InputError("the router's tour does not fly every parcel exactly once")  # pragma: no cover
     for r in routes:
-        if model.route_units(list(r)) > model.limit or int(model.items[list(r)].sum()) > model.capacity:
+        if model.route_units(list(r)) > model.limit or not model.fits(r):
             raise InputError("the router's tour holds a sortie over the battery or the items")  # pragma: no cover
 
 
@@ -262,13 +288,13 @@ def nearest_neighbour(model: TourModel) -> list[list[int]]:
 
     "Nearest" is the transit time to the closest entry of a parcel, whose
     option there is flown; a battery returns to the base when the next
-    parcel (and the way back) would take it over its limit or its items.
+    parcel (and the way back) would take it over its limit, its items or its waypoints.
     """
     left = set(range(len(model.groups)))
     routes: list[list[int]] = []
     while left:
         route: list[int] = []
-        at, used, items = 0, 0, 0
+        at, used = 0, 0
         while True:
             best = None
             for g in sorted(left):
@@ -283,10 +309,9 @@ def nearest_neighbour(model: TourModel) -> list[list[int]]:
                 break
             _, g, c = best
             need = used + model.duration[at, c + 1] + model.service[c] + model.duration[c + 1, 0]
-            if need <= model.limit and items + model.items[c] <= model.capacity:
+            if need <= model.limit and model.fits([*route, c]):
                 route.append(c)
                 used += int(model.duration[at, c + 1] + model.service[c])
-                items += int(model.items[c])
                 at = c + 1
                 left.discard(g)
                 continue

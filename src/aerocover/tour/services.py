@@ -47,7 +47,7 @@ from ..mission.pipeline import (CELL_RULES, HEADINGS, HOLES, MAX_CELLS, MAX_ITEM
 from ..mission.model import TRIGGERS
 from ..mission.route import Route, Segment
 from ..mission.sorties import Sortie, plan_sorties, vertical_time
-from ..mission.waypoints import DETOUR, FIXED_ITEMS, NONE, Waypoints, check_style
+from ..mission.waypoints import DETOUR, FIXED_ITEMS, NONE, WaypointLimit, Waypoints, check_style
 from .parcels import Base, TourParcel
 
 __all__ = ["Option", "Service", "Setup", "Timing", "make_setup", "lay_grids", "plan_service"]
@@ -138,7 +138,9 @@ class Setup:
     ``usable_s`` is the endurance less the reserve, in seconds: no sortie,
     climb and descent included, flies longer. ``zones`` are every no-fly
     zone the transits between parcels go round: the ``--exclude`` zones and
-    every parcel's holes (unless they are overflown).
+    every parcel's holes (unless they are overflown). ``waypoint_limit``:
+    the most waypoints a sortie's ground-station file holds (Litchi's), a
+    second load of the routing problem beside the items.
     """
 
     base: Base
@@ -164,6 +166,7 @@ class Setup:
     min_views: int = MIN_VIEWS
     callback: Callable | None = None
     options: dict = dc_field(default_factory=dict)
+    waypoint_limit: WaypointLimit | None = None
 
     @property
     def flight(self):
@@ -176,7 +179,13 @@ class Setup:
     @property
     def batteries(self) -> dict:
         """The keywords of :func:`~aerocover.mission.pipeline.cut_sorties` for a battery of the tour."""
-        return dict(altitude_m=self.survey.altitude_m, endurance_s=self.usable_s, max_items=self.max_items, split=True)
+        return dict(altitude_m=self.survey.altitude_m, endurance_s=self.usable_s, max_items=self.max_items, split=True,
+                    max_waypoints=self.max_waypoints)
+
+    @property
+    def max_waypoints(self) -> int | None:
+        """Waypoints a sortie may have between take-off and landing (``None``: no ground station's limit)."""
+        return None if self.waypoint_limit is None else int(self.waypoint_limit.waypoints)
 
     @property
     def capacity(self) -> int:
@@ -191,13 +200,16 @@ def make_setup(base: Base, *, endurance_min: float = 20.0, reserve_min: float = 
                flight_model: str = "arducopter", planner="auto", seed: int = 0, time_limit: float | None = None,
                work: float | None = None, max_cells: int = MAX_CELLS, connectivity: int = 8, trigger: str = "image", waypoints: str = "compact",
                max_items: int | None = MAX_ITEMS, pattern: str = "auto", holes: str = "avoid", cells: str = "photos",
-               min_views: int = MIN_VIEWS, heading: str = "grid", callback=None, **ignored) -> Setup:
+               min_views: int = MIN_VIEWS, heading: str = "grid", callback=None,
+               waypoint_limit: WaypointLimit | None = None, **ignored) -> Setup:
     """The :class:`Setup` of a tour from ``plan``'s keywords and the tour's own, every one checked.
 
     ``work`` and ``time_limit`` are those of every planner run over a
     parcel (:class:`~aerocover.planners.Stop`: the searches end by their
     work, the time limit is a cap), so that the same layer, options and
     seed give the same tour on any machine.
+    ``waypoint_limit``: that of the ground stations' files written
+    (:func:`~aerocover.mission.pipeline.waypoint_limit`), kept by every sortie.
     ``ignored`` takes the keywords of ``plan`` a tour has no use for
     (``split_missions``: a tour always cuts by items too; ``exclude`` and
     ``repair``: the parcels are read with them).
@@ -246,7 +258,8 @@ def make_setup(base: Base, *, endurance_min: float = 20.0, reserve_min: float = 
     return Setup(base=base, survey=surv, cost=cost, usable_s=usable, max_items=max_items, max_range_m=max_range_m,
                  timing=timing, heading=heading, trigger=trigger, style=waypoints, holes=holes, pattern=pattern,
                  planner=planner, seed=seed, time_limit=time_limit, work=work, grid_angle=grid_angle, connectivity=connectivity,
-                 max_cells=max_cells, cells=cells, min_views=min_views, callback=callback, options=options)
+                 max_cells=max_cells, cells=cells, min_views=min_views, callback=callback, options=options,
+                 waypoint_limit=waypoint_limit)
 
 
 @dataclass(frozen=True, eq=False)
@@ -394,13 +407,15 @@ def plan_service(parcel: TourParcel, grid: tuple[FieldGrid, AngleChoice | None],
             ends = fg.centres_m[route.cells[[0, -1]]]
             w = flown_waypoints(fg, route, ends[0], ends[1], zones, style, held)
             alone_s = t.sortie_seconds([transit(base_m, w.xy[0], zones), transit(w.xy[-1], base_m, zones)], [w.xy])
-            fits = alone_s <= setup.usable_s and _items(w) + 2 * (1 + int(held)) * int(t.split) <= setup.capacity
+            fits = (alone_s <= setup.usable_s and _items(w) + 2 * (1 + int(held)) * int(t.split) <= setup.capacity
+                    and (setup.max_waypoints is None or len(w) + 2 * int(t.split) <= setup.max_waypoints))
             option = Option(name, w, t.seconds(w.xy), _items(w), route) if fits else None
         else:
             whole = mission_waypoints(fg, route, base_m, base_m, zones, style, None, held)
             try:
                 pieces = plan_sorties(whole, base_m, base_m, flight, altitude_m=setup.survey.altitude_m,
-                                      endurance_s=setup.usable_s, max_items=setup.max_items, holes=zones, method="greedy")
+                                      endurance_s=setup.usable_s, max_items=setup.max_items, holes=zones, method="greedy",
+                                      max_waypoints=setup.max_waypoints)
             except InputError:
                 continue
             if len(pieces) == 1:
@@ -416,7 +431,8 @@ def plan_service(parcel: TourParcel, grid: tuple[FieldGrid, AngleChoice | None],
         seen.add(key)
         options.append(option)
     if not options:
+        also = "" if setup.max_waypoints is None else f" and {setup.waypoint_limit.who}"
         raise InputError(f"parcel {parcel.label}: no way of flying it fits a battery of {setup.usable_s / 60:g} min"
-                         f" and {setup.max_items} items from the base")
+                         f" and {setup.max_items} items{also} from the base")
     return Service(parcel, fg, choice, heading, tuple(zones), tuple(candidates), tuple(options), alone_route,
                    tuple(alone), tuple(tried))
