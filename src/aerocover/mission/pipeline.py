@@ -49,7 +49,7 @@ from ..errors import InputError
 from ..field import Field, read_field
 from ..field.gridding import AngleChoice, Coverage, FieldGrid, coverage, grid_field, search_grid
 from ..grid import components
-from ..io import AtomicDir, OutputFolder, write_text_atomic, write_with_atomic
+from ..io import AtomicDir, OutputFolder, write_bytes_atomic, write_text_atomic, write_with_atomic
 from ..planners import Stop
 from ..terrain import TOLERANCE_M, TerrainFlight, TerrainFollowing, check_following, read_dem
 from ..views import Samples, ViewStats, count_views, field_samples, view_stats
@@ -60,7 +60,7 @@ from ..errors import NoPathError
 from .lawnmower import lawnmowers
 from .route import Route, plan_route
 from .sorties import Sortie, plan_sorties, vertical_time
-from .waypoints import TERRAIN, Waypoints, check_style, flown_turns, item_count
+from .waypoints import TERRAIN, WaypointLimit, Waypoints, check_style, flown_turns, item_count
 from .waypoints import build as build_waypoints
 
 log = logging.getLogger(__name__)
@@ -103,7 +103,13 @@ OUTPUTS = {
     "csv": "waypoints.csv",
     "png": "map.png",
     "summary": "summary.json",
+    # --- DJI's ground stations (issue 23): written for a camera preset whose drone flies them (camera.Drone)
+    "dji": "mission.kmz",
+    "litchi": "mission.litchi.csv",
 }
+
+#: The outputs only some drones fly: in ``all`` where the camera preset's drone does (:func:`parse_formats`).
+DRONE_OUTPUTS = ("dji", "litchi")
 
 
 @dataclass(frozen=True, eq=False)
@@ -273,6 +279,25 @@ class FieldPlan:
             tail = {k: out.pop(k) for k in ("warnings", "timing")}
             out["terrain"] = self.terrain_summary()
             out.update(tail)
+        stations = self.ground_stations_summary()
+        if stations:
+            tail = {k: out.pop(k) for k in ("warnings", "timing")}
+            out["ground_stations"] = stations
+            out.update(tail)
+        return out
+
+    def ground_stations_summary(self) -> dict:
+        """How DJI's ground stations fly the mission (:mod:`.dji`, :mod:`.litchi`), for a camera whose drone flies them."""
+        drone = self.survey.camera.drone
+        out = {}
+        if drone is not None and drone.flies_wpml:
+            from . import dji
+
+            out["dji"] = dji.describe(self)
+        if drone is not None and drone.litchi:
+            from . import litchi
+
+            out["litchi"] = litchi.describe(self)
         return out
 
     def views_summary(self) -> dict | None:
@@ -414,6 +439,8 @@ def plan_field(
     altitude_frame: str = "relative",
     heading: str = "grid",
     min_views: int = MIN_VIEWS,
+    waypoint_limit: WaypointLimit | None = None,
+    geoid_height_m: float | None = None,
 ) -> FieldPlan:
     """Plan a photo-survey mission over a field.
 
@@ -473,6 +500,15 @@ def plan_field(
         cells are added inside it, then beyond its edges, never over a
         no-fly zone, until they do (with ``cells="photos"``); a field too
         small or too thin for it is planned with a warning saying where.
+    waypoint_limit : WaypointLimit, optional
+        The most waypoints a ground station's file holds (:func:`waypoint_limit`
+        of the formats: Litchi's 99): a mission over it is refused, or with
+        ``split_missions`` cut into sorties that each fit.
+    geoid_height_m : float, optional
+        The geoid's (EGM96's) height above the WGS84 ellipsoid at the field, metres:
+        with ``dem`` and ``altitude_frame="amsl"``, DJI's wayline file
+        (:mod:`.dji`) then gives heights above the ellipsoid, as its absolute
+        mode wants; without it, heights relative to the take-off point.
 
     Raises
     ------
@@ -490,6 +526,7 @@ def plan_field(
     check_choice(holes, HOLES, "holes")
     check_choice(heading, HEADINGS, "heading")
     check_min_views(min_views)
+    check_geoid_height(geoid_height_m)
     held = heading == "grid"
     surv = survey_for(camera, altitude_m, gsd_cm, front_overlap, side_overlap, allow_high)
     flight = make_flight(flight_model, speed, accel)
@@ -528,7 +565,7 @@ def plan_field(
     cost = CostModel(objective="time", cell_size=cell, flight=flight, waypoints=waypoints)
     zones = no_fly_zones(fld, holes)
     batteries = dict(altitude_m=surv.altitude_m, endurance_s=endurance_seconds(endurance_min), max_items=max_items,
-                     split=split_missions)
+                     split=split_missions, max_waypoints=waypoint_limit.waypoints if waypoint_limit else None)
     route, tried = best_route(fg, cost, tk_m, ld_m, zones, pattern=pattern, planner=planner, rng=seed,
                               time_limit=time_limit, work=work, callback=callback, batteries=batteries, terrain=terrain,
                               held=held)
@@ -540,8 +577,8 @@ def plan_field(
         endurance_s=batteries["endurance_s"], max_items=max_items, split=split_missions,
         options={"planner": planner if isinstance(planner, str) else getattr(planner, "__name__", "custom"),
                  "time_limit": time_limit, "work": work, "time_limit_bound": any(c["time_limit_bound"] for c in tried),
-                 "pattern": pattern, "holes": holes, "candidates": tried},
-        terrain=terrain, heading=heading,
+                 "pattern": pattern, "holes": holes, "candidates": tried, "geoid_height_m": geoid_height_m},
+        terrain=terrain, heading=heading, waypoint_limit=waypoint_limit,
     )
     return plan
 
@@ -658,26 +695,30 @@ def mission_seconds(wps: Waypoints, takeoff_m: np.ndarray, landing_m: np.ndarray
 
 
 def cut_sorties(wps: Waypoints, takeoff_m: np.ndarray, landing_m: np.ndarray, flight, *, altitude_m: float,
-                endurance_s: float | None, max_items: int | None, split: bool = False, zones=()) -> tuple[Sortie, ...]:
+                endurance_s: float | None, max_items: int | None, split: bool = False, zones=(),
+                max_waypoints: int | None = None) -> tuple[Sortie, ...]:
     """The sorties a mission is flown in (:func:`~.sorties.plan_sorties`): one, unless a battery or the items say otherwise.
 
-    Over the endurance, every sortie is kept within the items too; within
-    it, a mission over the items is cut only where asked (``split``), and
-    otherwise left whole for :func:`check_items` to refuse.
+    Over the endurance, every sortie is kept within the items (and the
+    waypoints of ``max_waypoints``) too; within it, a mission over them is
+    cut only where asked (``split``), and otherwise left whole for
+    :func:`check_items` and :func:`check_waypoints` to refuse.
     """
-    def cut(limit_items):
+    def cut(limit_items, limit_waypoints):
         return tuple(plan_sorties(wps, takeoff_m, landing_m, flight, altitude_m=altitude_m, endurance_s=endurance_s,
-                                  max_items=limit_items, holes=zones))
+                                  max_items=limit_items, holes=zones, max_waypoints=limit_waypoints))
 
-    sorties = cut(max_items if split else None)
-    if len(sorties) > 1 and not split and max_items is not None and max(s.items for s in sorties) > max_items:
-        sorties = cut(max_items)
+    sorties = cut(max_items, max_waypoints) if split else cut(None, None)
+    over = ((max_items is not None and max(s.items for s in sorties) > max_items)
+            or (max_waypoints is not None and max(len(s.waypoints) for s in sorties) > max_waypoints))
+    if len(sorties) > 1 and not split and over:
+        sorties = cut(max_items, max_waypoints)
     return sorties
 
 
 def follow_sorties(wps: Waypoints, takeoff_m: np.ndarray, landing_m: np.ndarray, flight, terrain: TerrainFollowing | None,
                    *, altitude_m: float, endurance_s: float | None, max_items: int | None, split: bool = False,
-                   zones=()) -> tuple[Sortie, ...]:
+                   zones=(), max_waypoints: int | None = None) -> tuple[Sortie, ...]:
     """:func:`cut_sorties`, and where a DEM is followed each sortie's own legs adjusted to the ground.
 
     A sortie's legs from the take-off point and to the landing point, and
@@ -686,10 +727,10 @@ def follow_sorties(wps: Waypoints, takeoff_m: np.ndarray, landing_m: np.ndarray,
     more). Where that takes a sortie over the endurance or the items, the
     mission is cut again within limits tightened by the excess.
     """
-    limit_s, limit_items = endurance_s, max_items
+    limit_s, limit_items, limit_w = endurance_s, max_items, max_waypoints
     for _ in range(6):
         sorties = cut_sorties(wps, takeoff_m, landing_m, flight, altitude_m=altitude_m, endurance_s=limit_s,
-                              max_items=limit_items, split=split, zones=zones)
+                              max_items=limit_items, split=split, zones=zones, max_waypoints=limit_w)
         if terrain is None or len(sorties) == 1:
             return sorties
         followed = []
@@ -699,12 +740,15 @@ def follow_sorties(wps: Waypoints, takeoff_m: np.ndarray, landing_m: np.ndarray,
             followed.append(replace(sw, waypoints=w, time_s=t, items=item_count(w.action, w.held)))
         over_s = max(sw.time_s for sw in followed) - endurance_s if endurance_s is not None else 0.0
         over_items = max(sw.items for sw in followed) - max_items if max_items is not None else 0
-        if over_s <= 1e-9 and over_items <= 0:
+        over_w = max(len(sw.waypoints) for sw in followed) - max_waypoints if max_waypoints is not None else 0
+        if over_s <= 1e-9 and over_items <= 0 and over_w <= 0:
             break
         if over_s > 1e-9:
             limit_s = limit_s - over_s - 1.0
         if over_items > 0:
             limit_items = limit_items - over_items
+        if over_w > 0:
+            limit_w = max(limit_w - over_w, 2)
     return tuple(followed)
 
 
@@ -719,14 +763,29 @@ def best_route(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m:
                terrain: TerrainFollowing | None = None, held: bool = False) -> tuple[Route, list[dict]]:
     """The route whose mission, take-off to landing, flies fastest, and what was tried.
 
-    ``pattern="lawnmower"``: the lawnmower over the grid entered at its best
+    The candidates are :func:`route_candidates`'; each is timed as its
+    mission flies (:func:`fastest`), so that no mission is slower than the
+    lawnmower over the same cells. ``batteries`` and ``terrain``: see
+    :func:`fastest`.
+    """
+    candidates = route_candidates(fg, cost, takeoff_m, landing_m, zones, pattern=pattern, planner=planner, rng=rng,
+                                  time_limit=time_limit, work=work, callback=callback, terrain=terrain, held=held)
+    return fastest(fg, cost, takeoff_m, landing_m, zones, candidates, batteries, terrain=terrain, held=held)
+
+
+def route_candidates(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m: np.ndarray, zones, *,
+                     pattern: str = "auto", planner="auto", rng: int = 0, time_limit: float | None = None,
+                     work: float | None = None, callback=None, terrain: TerrainFollowing | None = None,
+                     held: bool = False) -> list[tuple[str, Route]]:
+    """The routes :func:`best_route` chooses from, each with its name.
+
+    ``pattern="lawnmower"``: the lawnmower over the grid entered at each
     corner (:mod:`.lawnmower`); ``"planner"``: the planner's coverage path
     between the cells nearest the take-off and landing points; ``"auto"``:
-    the fastest of the lawnmowers, the planner's path between the nearest
-    cells and its path between the best lawnmower's end cells (the time
-    limit shared between the two planner runs), so that no mission is
-    slower than the lawnmower over the same cells. ``batteries`` and
-    ``terrain``: see :func:`fastest`.
+    the lawnmowers, the planner's path between the nearest cells and its
+    path between the best lawnmower's end cells. Each planner run ends by
+    ``work`` (:class:`~aerocover.planners.Stop`); a ``time_limit``, a cap,
+    is shared between the two.
     """
     grid = fg.grid
     cell = cost.size
@@ -763,7 +822,7 @@ def best_route(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m:
                                    planned(first(s, fg.nearest_cells(takeoff_m)), first(e, fg.nearest_cells(landing_m)), limit)))
             except NoPathError:
                 pass
-    return fastest(fg, cost, takeoff_m, landing_m, zones, candidates, batteries, terrain=terrain, held=held)
+    return candidates
 
 
 def mower_candidates(fg: FieldGrid, cost: CostModel) -> list[tuple[str, Route]]:
@@ -833,6 +892,31 @@ def check_items(mission: Mission, max_items: int | None, what: str = "the missio
             f"{what} has {n} mission items, more than --max-items {max_items} that the autopilot stores{hint};"
             " fly higher, split the field among vehicles (--uav) or raise --max-items if the autopilot stores more"
         )
+
+
+def check_waypoints(mission: Mission, limit: WaypointLimit | None, what: str = "the mission") -> None:
+    """Refuse a mission of more waypoints than a ground station's file holds (``limit``), naming ``--split``."""
+    n = len(mission.lonlat)
+    if limit is None or n <= limit.waypoints:
+        return
+    hint = "; --waypoints compact needs far fewer" if mission.style == "per-cell" else ""
+    raise InputError(f"{what} has {n} waypoints, more than {limit.who}{hint}; --split cuts it into sorties that each fit")
+
+
+def waypoint_limit(formats: Iterable[str]) -> WaypointLimit | None:
+    """The tightest limit on waypoints of the ground stations' files among ``formats`` (``None``: no limit)."""
+    from . import dji, litchi
+
+    limits = [m.WAYPOINT_LIMIT for key, m in (("dji", dji), ("litchi", litchi)) if key in formats]
+    return min(limits, key=lambda w: w.waypoints) if limits else None
+
+
+def check_geoid_height(value: float | None) -> None:
+    """The geoid's height above the ellipsoid, metres: EGM96 spans -107 to +86 m."""
+    if value is None:
+        return
+    if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and -110 <= value <= 90):
+        raise InputError(f"--geoid-height must be the geoid's height above the WGS84 ellipsoid, -110 to 90 m, not {value!r}")
 
 
 def survey_for(camera: Camera | str, altitude_m: float | None, gsd_cm: float | None, front_overlap: float,
@@ -924,6 +1008,7 @@ def make_field_plan(
     terrain: TerrainFollowing | None = None,
     heading: str = "track",
     views: bool = True,
+    waypoint_limit: WaypointLimit | None = None,
 ) -> FieldPlan:
     """The :class:`FieldPlan` of a route over ``fg``: detours round holes, the mission, coverage, warnings.
 
@@ -938,6 +1023,8 @@ def make_field_plan(
     (:func:`follow_sorties`). ``heading="grid"`` holds the camera on the
     grid's bearing (:data:`HEADINGS`). ``views``: count the photos that see
     each point of the field (a fleet counts them over all its vehicles).
+    ``waypoint_limit``: the waypoints a ground station's file holds, cut
+    into sorties with ``split`` and otherwise refused (:func:`check_waypoints`).
     """
     proj = fld.projection
     tk, ld, tk_m, ld_m = takeoff, landing, takeoff_m, landing_m
@@ -948,9 +1035,7 @@ def make_field_plan(
     zones = no_fly_zones(fld, holes)
     held = heading == "grid"
     wps = mission_waypoints(fg, route, tk_m, ld_m, zones, style, terrain, held)
-    # the grid's bearing from true north, at the field: what the autopilot's yaw speaks of
-    centre = np.array(fld.utm.centroid.coords[0])
-    heading_deg = (fg.angle_deg + float(np.atleast_1d(proj.convergence([centre[0]], [centre[1]]))[0])) % 360.0 if held else None
+    heading_deg = grid_heading(fld, fg) if held else None
     heights = {}
     if terrain is not None:
         g_ld = float(terrain.ground(ld_m.reshape(1, 2), "the landing point")[0])
@@ -962,39 +1047,27 @@ def make_field_plan(
             home_alt_m=round(terrain.takeoff_ground_m, 2),
         )
 
+    scale = proj.scale(*fg.lonlat[wps.shots[0]]) if len(wps.shots) else 1.0
+
     def mission_of(w: Waypoints, label: str) -> Mission:
-        lon, lat = proj.inverse(w.xy[:, 0], w.xy[:, 1])
-        wp_ll = np.column_stack((lon, lat))
-        on_cell = w.cells >= 0
-        wp_ll[on_cell] = fg.lonlat[w.cells[on_cell]]  # cell centres exactly as gridded
-        scale = proj.scale(*fg.lonlat[wps.shots[0]]) if len(wps.shots) else 1.0
-        return Mission(
-            name=label,
-            takeoff=tk_ll if tk is None else tk,
-            landing=ld_ll if ld is None else ld,
-            altitude_m=surv.altitude_m,
-            speed_m_s=speed,
-            lonlat=wp_ll,
-            cells=w.cells,
-            action=w.action,
-            step_m=w.step_m / scale,  # on the ground
-            shots_lonlat=fg.lonlat[w.shots],
-            trigger=trigger,
-            style=style,
-            heading_deg=heading_deg,
-            **({} if terrain is None else dict(heights, altitudes_m=terrain.altitudes(w.xy))),
-        )
+        return mission_from(w, label, projection=proj, lonlat=fg.lonlat, altitude_m=surv.altitude_m, speed=speed,
+                            takeoff=tk_ll if tk is None else tk, landing=ld_ll if ld is None else ld, trigger=trigger,
+                            style=style, heading_deg=heading_deg, scale=scale,
+                            extra=None if terrain is None else dict(heights, altitudes_m=terrain.altitudes(w.xy)))
 
     label = name or fld.name
     mission = mission_of(wps, label)
     sorties = follow_sorties(wps, tk_m, ld_m, mission_flight(cost, terrain), terrain, altitude_m=surv.altitude_m,
-                             endurance_s=endurance_s, max_items=max_items, split=split, zones=zones)
+                             endurance_s=endurance_s, max_items=max_items, split=split, zones=zones,
+                             max_waypoints=waypoint_limit.waypoints if waypoint_limit else None)
     if len(sorties) == 1:
         sortie_missions = (mission,)
     else:
         sortie_missions = tuple(mission_of(s.waypoints, f"{label} sortie {k + 1}") for k, s in enumerate(sorties))
     for k, m in enumerate(sortie_missions):
-        check_items(m, max_items, f"{label}'s mission" if len(sorties) == 1 else f"{label}'s sortie {k + 1}")
+        what = f"{label}'s mission" if len(sorties) == 1 else f"{label}'s sortie {k + 1}"
+        check_items(m, max_items, what)
+        check_waypoints(m, waypoint_limit, what)
     photos = samples = counts = stats = None
     if views:
         photos, samples, counts = mission_views(fld, surv, sortie_missions)
@@ -1048,6 +1121,45 @@ def make_field_plan(
     )
 
 
+def grid_heading(fld: Field, fg: FieldGrid) -> float:
+    """The grid's bearing from true north at the field's centroid, degrees: what the autopilot's yaw speaks of."""
+    centre = np.array(fld.utm.centroid.coords[0])
+    return (fg.angle_deg + float(np.atleast_1d(fld.projection.convergence([centre[0]], [centre[1]]))[0])) % 360.0
+
+
+def mission_from(w: Waypoints, label: str, *, projection, lonlat: np.ndarray, altitude_m: float, speed: float,
+                 takeoff: tuple[float, float], landing: tuple[float, float], trigger: str, style: str,
+                 heading_deg: float | None, scale: float, extra: dict | None = None) -> Mission:
+    """The :class:`~.model.Mission` that flies ``w``: its waypoints in lon/lat, a cell's exactly as gridded.
+
+    ``lonlat`` is the grid's table of cell centres (``FieldGrid.lonlat``) that
+    ``w.cells`` and ``w.shots`` index; ``scale`` the projection's scale
+    factor, which turns the photos' step in metres of the zone into metres on
+    the ground; ``extra`` more fields of the mission (a DEM's altitudes, the
+    headings of a tour's parcels).
+    """
+    lon, lat = projection.inverse(w.xy[:, 0], w.xy[:, 1])
+    wp_ll = np.column_stack((lon, lat))
+    on_cell = w.cells >= 0
+    wp_ll[on_cell] = lonlat[w.cells[on_cell]]  # cell centres exactly as gridded
+    return Mission(
+        name=label,
+        takeoff=takeoff,
+        landing=landing,
+        altitude_m=altitude_m,
+        speed_m_s=speed,
+        lonlat=wp_ll,
+        cells=w.cells,
+        action=w.action,
+        step_m=w.step_m / scale,  # on the ground
+        shots_lonlat=lonlat[w.shots],
+        trigger=trigger,
+        style=style,
+        heading_deg=heading_deg,
+        **(extra or {}),
+    )
+
+
 def lattice_views(surv: Survey, cell_size: tuple[float, float]) -> int:
     """The most photos of a lattice of cells that can see one point: as many as fit in a footprint (2 m smaller
     all round, as the grid counts them) along the rows, times across."""
@@ -1096,17 +1208,34 @@ def _fence(plan: FieldPlan) -> tuple[list, list]:
     return inclusion, exclusion
 
 
-def parse_formats(value: str | Iterable[str] | None) -> list[str]:
-    """The output formats named in ``"plan,kml,png"`` (default: all)."""
-    if value is None:
-        return list(OUTPUTS)
-    names = [v.strip().lower() for v in (value.split(",") if isinstance(value, str) else value) if v.strip()]
+def parse_formats(value: str | Iterable[str] | None, camera: Camera | str | None = None) -> list[str]:
+    """The output formats named in ``"plan,kml,png"`` (default: all).
+
+    ``all`` is the MAVLink files, the map and the summary, with
+    :data:`DRONE_OUTPUTS` where ``camera``'s drone flies them: ``dji`` for
+    a DJI Pilot 2 aircraft (WPML enums in its preset), ``litchi`` for a
+    drone Litchi flies. ``dji`` named for a camera whose drone flies no
+    DJI wayline file is refused, saying which presets do.
+    """
+    cam = camera if isinstance(camera, Camera) or camera is None else camera_from_arg(str(camera))
+    drone = cam.drone if cam is not None else None
+    names = ["all"] if value is None else [v.strip().lower() for v in (value.split(",") if isinstance(value, str) else value) if v.strip()]
     if names == ["all"]:
-        return list(OUTPUTS)
+        flown = {"dji": drone is not None and drone.flies_wpml, "litchi": drone is not None and drone.litchi}
+        return [n for n in OUTPUTS if n not in DRONE_OUTPUTS or flown[n]]
     bad = [n for n in names if n not in OUTPUTS]
     if bad or not names:
         raise InputError(f"unknown output format {', '.join(bad) or '(none)'}; choose from {', '.join(OUTPUTS)} or all")
+    if "dji" in names and cam is not None and not (drone is not None and drone.flies_wpml):
+        raise InputError(no_wpml_drone(cam))
     return [n for n in OUTPUTS if n in names]
+
+
+def no_wpml_drone(cam: Camera) -> str:
+    """Why ``--format dji`` is refused for ``cam``: its drone flies no DJI wayline file (:func:`.dji.no_wpml_drone`)."""
+    from .dji import no_wpml_drone as why
+
+    return why(cam)
 
 
 def field_identity(fld: Field) -> dict:
@@ -1131,7 +1260,7 @@ def write_outputs(plan: FieldPlan, out: str | os.PathLike, formats: Iterable[str
     more file names to their texts, written with the mission's files (a
     batch's ``parcel.json``).
     """
-    fmts = parse_formats(formats)
+    fmts = parse_formats(formats, plan.survey.camera)
     out = Path(out)
     if plan.field.source:
         inputs = [plan.field.source, *inputs]
@@ -1170,10 +1299,22 @@ def write_plan_files(plan: FieldPlan, out: Path, fmts: list[str], *, geofence: b
         texts["csv"] = table.csv_text(plan)
     if "summary" in fmts:
         texts["summary"] = json.dumps(plan.summary(), indent=1) + "\n"
+    # --- DJI's ground stations (issue 23): a wayline KMZ (bytes) and Litchi's CSV, each built from plan.mission
+    blobs = {}
+    if "dji" in fmts:
+        from . import dji
+
+        blobs["dji"] = dji.kmz_bytes(plan)
+    if "litchi" in fmts:
+        from . import litchi
+
+        texts["litchi"] = litchi.litchi_csv_text(plan)
     written = []
     with AtomicDir(out, guard) as stage:
         for key, text in texts.items():
             write_text_atomic(stage / OUTPUTS[key], text)
+        for key, data in blobs.items():
+            write_bytes_atomic(stage / OUTPUTS[key], data)
         for name, text in (extra or {}).items():
             write_text_atomic(stage / name, text)
         if "png" in fmts:
@@ -1268,5 +1409,12 @@ def summary_text(plan: FieldPlan) -> str:
             f" ({m['reserve_min']:.1f} min to spare on the longest)"
             + (": " + ", ".join(f"{q['folder']}/ {q['time_s'] / 60:.1f} min, {q['items']} items" for q in m["sorties"]) if n > 1 else "")
         )
+    stations = s.get("ground_stations", {})
+    if "dji" in stations:
+        d = stations["dji"]
+        lines.append(f"  DJI          {d['drone']} (WPML drone {'/'.join(map(str, d['drone_enum']))}, payload"
+                     f" {d['payload_enum']}): heights {d['heights']}")
+    if "litchi" in stations:
+        lines.append(f"  Litchi       altitudes {stations['litchi']['altitudes']}; {stations['litchi']['heading']}")
     lines += [f"  warning      {w}" for w in s["warnings"]]
     return "\n".join(lines)
