@@ -9,21 +9,27 @@ coverage path visits every cell once with as few and as gentle turns as
 possible.
 """
 
-from .cost import CostBreakdown, CostModel, FlightModel, evaluate, flight_time
 from .errors import AerocoverError, InputError, InvalidPathError, NoPathError
-from .grid import Grid
-from .planners import Result, Stop, available, solve
-from .problem import Instance, Problem, check_path, diagnose, make_problem, read_instance, write_instance
 
 __version__ = "0.1.0"
 
+#: The module of each public name, imported on first use: numpy, the planners (OR-Tools, SciPy, numba) and the
+#: field pipeline (shapely, pyproj, matplotlib) take seconds to load, and ``aerocover --help`` needs none of them.
+_LAZY = {
+    **dict.fromkeys(("CostBreakdown", "CostModel", "FlightModel", "evaluate", "flight_time"), "cost"),
+    "Grid": "grid",
+    **dict.fromkeys(("Result", "Stop", "available", "solve"), "planners"),
+    **dict.fromkeys(("Instance", "Problem", "check_path", "diagnose", "make_problem", "read_instance", "write_instance"),
+                    "problem"),
+    **dict.fromkeys(("plan_field", "write_outputs"), "mission"),
+}
+
 
 def __getattr__(name: str):
-    # the field pipeline pulls in shapely, pyproj and matplotlib: load it on first use
-    if name in ("plan_field", "write_outputs"):
-        from . import mission
+    if name in _LAZY:
+        import importlib
 
-        return getattr(mission, name)
+        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
     raise AttributeError(f"module 'aerocover' has no attribute {name!r}")
 
 __all__ = [

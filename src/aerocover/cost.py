@@ -66,8 +66,7 @@ import numpy as np
 from .errors import InputError
 from .flight import AutopilotModel
 from .grid import move_codes, turn_steps
-
-OBJECTIVES = ("turns", "weighted", "time")
+from .options import OBJECTIVES
 
 #: Cell size in metres used for flight times when the grid has none.
 NOMINAL_CELL_M = 10.0

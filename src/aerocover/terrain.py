@@ -56,11 +56,9 @@ import numpy as np
 import shapely
 
 from .errors import InputError
+from .options import FRAMES, TOLERANCE_M
 
 __all__ = ["Terrain", "TerrainFollowing", "TerrainFlight", "read_dem", "FRAMES", "SPEED_UP", "SPEED_DOWN"]
-
-#: Where mission altitudes are measured from: the take-off point's ground, or mean sea level.
-FRAMES = ("relative", "amsl")
 
 #: ArduPilot Copter's WPNAV_SPEED_UP and WPNAV_SPEED_DN defaults, m/s (the SITL runs of ``shared/flight``).
 SPEED_UP = 2.5
@@ -69,8 +67,7 @@ SPEED_DOWN = 1.5
 #: Metres between the samples of a leg's ground profile, at most.
 PROFILE_STEP_M = 1.0
 
-#: Default and least tolerance between the flight and the height asked above the ground, metres.
-TOLERANCE_M = 5.0
+#: Least tolerance between the flight and the height asked above the ground, metres.
 MIN_TOLERANCE_M = 0.5
 
 #: Elevations outside this range are taken for an undeclared nodata value (SRTM's -32768, say).

@@ -15,9 +15,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from ..io import FolderLock, check_path
-from ..mission import OUTPUTS, parse_formats
-from ..mission.pipeline import HOLES
+from ..options import HOLES, OUTPUTS
 from . import Interrupted, add_verbosity
 from .plan import add_survey_arguments, add_terrain_arguments, positive_int, survey_options, terrain_options
 
@@ -86,6 +84,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..batch import BatchProgress, Job, check_folder, dashboard_link, iter_parcels, make_client, options_sha, run_batch
     from ..batch.run import reserved_names, write_reports
+    from ..io import FolderLock, check_path
+    from ..mission import parse_formats
 
     formats = parse_formats(args.format)
     check_path(args.out, "--out")

@@ -16,16 +16,9 @@ import threading
 import time
 from pathlib import Path
 
-from ..cost import FLIGHT_MODELS
 from ..errors import InputError
-from ..field import read_field
-from ..io import MANIFEST, FolderLock, OutputFolder, check_path, refuse_inputs
-from ..mission import OUTPUTS, parse_formats, plan_field, summary_text, write_outputs
-from ..mission.model import TRIGGERS
-from ..mission.pipeline import (CELL_RULES, ENDURANCE_MIN, HEADINGS, HOLES, MAX_CELLS, MAX_ITEMS, MIN_VIEWS, PATTERNS,
-                                field_identity)
-from ..mission.waypoints import STYLES
-from ..terrain import FRAMES, TOLERANCE_M
+from ..options import (CELL_RULES, ENDURANCE_MIN, FLIGHT_MODEL_NAMES, FRAMES, HEADINGS, HOLES, MAX_CELLS, MAX_ITEMS,
+                       MIN_VIEWS, OUTPUTS, PATTERNS, STYLES, TOLERANCE_M, TRIGGERS)
 from . import add_verbosity
 from .plan_fleet import add_fleet_arguments, run_fleet_plan, wants_fleet
 
@@ -86,7 +79,7 @@ def add_survey_arguments(p: argparse.ArgumentParser) -> None:
     pl.add_argument("--split", action="store_true",
                     help="cut a mission of more than --max-items into sorties flown one after the other, instead of refusing it")
     pl.add_argument("--accel", type=float, default=None, metavar="M/S2", help="acceleration for flight times (default: the flight model's)")
-    pl.add_argument("--flight-model", choices=list(FLIGHT_MODELS), default="arducopter",
+    pl.add_argument("--flight-model", choices=list(FLIGHT_MODEL_NAMES), default="arducopter",
                     help="flight times: arducopter (fitted to ArduPilot Copter, default) or point-mass (the earlier IRIS+ model)")
     o = p.add_argument_group("mission")
     o.add_argument("--waypoints", choices=STYLES, default="compact",
@@ -270,6 +263,12 @@ def with_progress(progress: "Progress | None", func, *args, **kwargs):
 
 
 def run(args: argparse.Namespace) -> int:
+    # the field pipeline (shapely, pyproj, the planners, matplotlib) is loaded only to plan, not for --help
+    from ..field import read_field
+    from ..io import MANIFEST, FolderLock, OutputFolder, check_path, refuse_inputs
+    from ..mission import parse_formats, plan_field, summary_text, write_outputs
+    from ..mission.pipeline import field_identity
+
     formats = parse_formats(args.format)
     show = args.progress == "always" or (args.progress == "auto" and sys.stderr.isatty() and not args.quiet)
     if args.time_limit is not None and not args.time_limit > 0:

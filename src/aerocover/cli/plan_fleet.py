@@ -11,7 +11,6 @@ import json
 import sys
 
 from ..errors import InputError
-from ..fleet.field import fleet_field_text, parse_uav, plan_fleet_field, read_fleet_file, write_fleet_outputs
 
 
 def add_fleet_arguments(parser: argparse.ArgumentParser) -> None:
@@ -29,6 +28,8 @@ def wants_fleet(args: argparse.Namespace) -> bool:
 
 def run_fleet_plan(args: argparse.Namespace, formats: list[str], progress=None, terrain: dict | None = None) -> int:
     """Plan and write a fleet mission; print the fleet summary (or its JSON)."""
+    from ..fleet.field import fleet_field_text, parse_uav, plan_fleet_field, read_fleet_file, write_fleet_outputs
+
     if args.uav and args.fleet:
         raise InputError("give the vehicles either as --uav options or in a --fleet file, not both")
     if args.takeoff or args.landing:

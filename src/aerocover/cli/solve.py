@@ -7,13 +7,15 @@ import json
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from ..cost import FLIGHT_MODELS, OBJECTIVES, CostModel, make_flight
 from ..errors import InputError
-from ..io import check_own_png
-from ..planners import Result, Stop, available, solve
-from ..problem import read_instance
+from ..options import FLIGHT_MODEL_NAMES, OBJECTIVES
+from ..planners import available
 from . import STARTED, add_verbosity
+
+if TYPE_CHECKING:
+    from ..planners import Result
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -28,7 +30,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--cell-size", type=float, default=None, metavar="M", help="cell size in metres for lengths and flight times")
     p.add_argument("--speed", type=float, default=5.0, metavar="M/S", help="cruise speed for flight times (default 5)")
     p.add_argument("--accel", type=float, default=None, metavar="M/S2", help="acceleration for flight times (default: the flight model's)")
-    p.add_argument("--flight-model", choices=list(FLIGHT_MODELS), default="arducopter",
+    p.add_argument("--flight-model", choices=list(FLIGHT_MODEL_NAMES), default="arducopter",
                    help="flight times: arducopter (fitted to ArduPilot Copter, default) or point-mass (the earlier IRIS+ model)")
     p.add_argument("--waypoints", choices=("compact", "per-cell"), default="compact",
                    help="time a path flown with a waypoint where the heading changes (default) or at every cell")
@@ -85,6 +87,8 @@ def summary_text(instance_name: str, result: Result, wall: float | None = None) 
 
 def check_pictures(args: argparse.Namespace) -> None:
     """Refuse, before solving, a ``--plot`` or ``--convergence-plot`` that would replace the instance, each other, or a file of the user's."""
+    from ..io import check_own_png
+
     plots = [(flag, path) for flag, path in (("--plot", args.plot), ("--convergence-plot", args.convergence_plot)) if path]
     if len(plots) == 2 and Path(plots[0][1]).resolve() == Path(plots[1][1]).resolve():
         raise InputError(f"--plot and --convergence-plot name the same file {args.plot}; give two names")
@@ -93,6 +97,10 @@ def check_pictures(args: argparse.Namespace) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..cost import CostModel, make_flight
+    from ..planners import Stop, solve
+    from ..problem import read_instance
+
     check_pictures(args)
     inst = read_instance(args.instance)
     if args.uav is None and inst.start is None:

@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..options import TRIGGERS
 from .waypoints import NONE, RUN_RESUME, RUN_START, STYLES, TERRAIN, item_count, shoots
 
 NAV_WAYPOINT = 16
@@ -59,8 +60,6 @@ FRAME_GLOBAL_RELATIVE_ALT = 3
 
 #: The frames of positions: above mean sea level, or relative to the take-off point.
 POSITION_FRAMES = (FRAME_GLOBAL, FRAME_GLOBAL_RELATIVE_ALT)
-
-TRIGGERS = ("image", "digicam")
 
 #: How fast a ``CONDITION_YAW`` turns the vehicle, degrees a second: ArduPilot's own limit by default
 #: (``ATC_SLEW_YAW``), so that the heading is reached before the first photo of the first run.

@@ -50,6 +50,8 @@ from ..field import Field, read_field
 from ..field.gridding import AngleChoice, Coverage, FieldGrid, coverage, grid_field, search_grid
 from ..grid import components
 from ..io import AtomicDir, OutputFolder, write_text_atomic, write_with_atomic
+# the limits, defaults and choice lists the command line offers: see aerocover.options
+from ..options import CELL_RULES, ENDURANCE_MIN, HEADINGS, HOLES, MAX_CELLS, MAX_ITEMS, MIN_VIEWS, OUTPUTS, PATTERNS
 from ..planners import Stop
 from ..terrain import TOLERANCE_M, TerrainFlight, TerrainFollowing, check_following, read_dem
 from ..views import Samples, ViewStats, count_views, field_samples, view_stats
@@ -68,42 +70,9 @@ log = logging.getLogger(__name__)
 #: Farthest a take-off or landing point may be from the field, metres.
 MAX_POINT_DISTANCE_M = 3000.0
 
-#: Default limit on the number of cells of a grid.
-MAX_CELLS = 5000
-
-#: Photos that must see every point of the field, by default (``--min-views``): five, the usual floor of a
-#: reliable photogrammetric reconstruction.
-MIN_VIEWS = 5
-
 #: Metres by which a photo may lie off its cell's centre as the autopilot takes it: within 1.9 m in ArduPilot
 #: Copter SITL (shared/flight/views). The grid's views are counted on footprints this much smaller all round.
 PHOTO_MARGIN_M = 2.0
-
-#: Usable minutes of flight on one battery, by default: a Phantom 4 RTK flies about 30 minutes, and a
-#: quarter of it is kept in reserve.
-ENDURANCE_MIN = 20.0
-
-#: Mission items an autopilot stores by default: ArduPilot Copter accepts 650 and refuses 651
-#: (MAV_MISSION_NO_SPACE, measured in SITL), home included.
-MAX_ITEMS = 650
-
-#: How the route is chosen (:func:`best_route`) and what is done with the field's holes.
-PATTERNS = ("auto", "lawnmower", "planner")
-HOLES = ("avoid", "overfly")
-#: Which way the camera faces: held on the grid's bearing (``CONDITION_YAW`` items), or along the path (the autopilot's default).
-HEADINGS = ("grid", "track")
-CELL_RULES = ("photos", "overlap")
-
-#: What ``formats`` may name, and the file each writes.
-OUTPUTS = {
-    "plan": "mission.plan",
-    "waypoints": "mission.waypoints",
-    "kml": "mission.kml",
-    "geojson": "mission.geojson",
-    "csv": "waypoints.csv",
-    "png": "map.png",
-    "summary": "summary.json",
-}
 
 
 @dataclass(frozen=True, eq=False)

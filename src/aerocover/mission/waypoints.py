@@ -33,8 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-
-STYLES = ("compact", "per-cell")
+from ..options import STYLES
 
 #: What a waypoint does with the camera: nothing, one shot, start shooting by distance (with a first shot),
 #: stop (with a last shot), or resume shooting by distance without a shot (a sortie that goes on with a run

@@ -10,22 +10,44 @@ name or any callable of the planner signature (:mod:`.base`), normalises the
 seed, rejects problems that evidently have no path, runs the planner, checks
 the path it returns, measures it with the one cost function and adds the
 line-cover lower bound and the run time.
+
+The built-in planners' names are known without importing them (OR-Tools,
+SciPy, numba: seconds); each module is imported when its planner is first
+asked for, and this package itself loads numpy and the problem only then.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import math
 import time
-from typing import Callable
-
-import numpy as np
+from typing import TYPE_CHECKING, Callable
 
 from ..errors import InputError, NoPathError
-from ..problem import Problem, check_path, diagnose
-from .base import Callback, History, Result, Stop, make_result, make_rng
 
-Planner = Callable[..., Result]
+if TYPE_CHECKING:
+    import numpy as np
+
+    from ..problem import Problem
+    from .base import Callback, Result, Stop
+
+Planner = Callable[..., "Result"]
+
+#: The built-in planners: each name and the module (of this package) that registers it.
+BUILTIN = {
+    "auto": "auto",
+    "boustrophedon": "boustrophedon",
+    "construct": "construct",
+    "cover": "cover",
+    "exact": "exact",
+    "harmony": "harmony",
+    "lns": "improve",
+    "wavefront": "wavefront",
+}
+
+#: What this package re-exports from :mod:`.base`, loaded on first use.
+_BASE = ("Callback", "History", "Result", "Stop", "make_result", "make_rng")
 
 PLANNERS: dict[str, Planner] = {}
 
@@ -46,19 +68,19 @@ def get_planner(planner: str | Planner) -> tuple[str, Planner]:
     """The ``(name, function)`` of a registered name or a callable."""
     if callable(planner):
         return getattr(planner, "__name__", "custom"), planner
-    _load_builtin()
+    if planner not in PLANNERS and planner in BUILTIN:
+        importlib.import_module(f"{__name__}.{BUILTIN[planner]}")
     try:
         return planner, PLANNERS[planner]
     except KeyError:
         raise InputError(
-            f"unknown planner {planner!r}; choose from {', '.join(sorted(PLANNERS))}"
+            f"unknown planner {planner!r}; choose from {', '.join(available())}"
         ) from None
 
 
 def available() -> list[str]:
-    """Names of the registered planners."""
-    _load_builtin()
-    return sorted(PLANNERS)
+    """Names of the built-in and registered planners (none of them imported)."""
+    return sorted(set(BUILTIN) | set(PLANNERS))
 
 
 def solve(
@@ -81,6 +103,11 @@ def solve(
     Raises :class:`~aerocover.errors.NoPathError` where no path exists (with
     the reason) or the planner found none within its limits.
     """
+    import numpy as np
+
+    from ..problem import check_path, diagnose
+    from .base import Stop, make_rng
+
     name, func = get_planner(planner)
     seed = None if isinstance(rng, np.random.Generator) else (0 if rng is None else rng)
     generator = make_rng(rng)
@@ -113,25 +140,15 @@ def solve(
     )
 
 
-_LOADED = False
+def __getattr__(name: str):
+    if name in _BASE:
+        from . import base
 
-
-def _load_builtin() -> None:
-    """Import the built-in planner modules (they register themselves)."""
-    global _LOADED
-    if _LOADED:
-        return
-    _LOADED = True
-    import importlib
-
-    for module in BUILTIN:
-        importlib.import_module(f"{__name__}.{module}")
-
-
-#: Modules of the built-in planners, imported on first use.
-BUILTIN = ["harmony", "wavefront", "boustrophedon", "exact", "cover", "construct", "improve", "auto"]
+        return getattr(base, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
+    "BUILTIN",
     "PLANNERS",
     "History",
     "Result",
