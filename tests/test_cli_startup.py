@@ -5,6 +5,9 @@ import; numpy, shapely and pyproj a good part of one. They are imported where
 a command uses them, so that ``aerocover --help``, ``aerocover plan --help``
 and ``aerocover cameras`` print in a fraction of a second. Counted in
 ``sys.modules`` of a fresh interpreter, not timed.
+
+A single field's plan needs neither SciPy's optimiser (the lower bound on
+turns, which a mission does not report) nor the fleet's split.
 """
 
 from __future__ import annotations
@@ -24,6 +27,8 @@ from aerocover.planners import BUILTIN, PLANNERS
 
 HEAVY = ("ortools", "numba", "scipy.optimize", "pandas", "matplotlib", "numpy", "shapely", "pyproj")
 
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "fr_vineyard_rpg2022_846.geojson"
+
 # run in a fresh interpreter: the modules loaded by importing the command line, building its parser and running
 # each command given, printed as JSON
 PROBE = """
@@ -41,10 +46,10 @@ print(json.dumps(sorted(m for m in sys.modules if any(m == h or m.startswith(h +
 """
 
 
-def loaded_by(*commands: list[str]) -> list[str]:
+def loaded_by(*commands: list[str], heavy: tuple[str, ...] = HEAVY) -> list[str]:
     src = str(Path(aerocover.__file__).parents[1])  # the aerocover under test, in the child too
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([src, *filter(None, [os.environ.get("PYTHONPATH")])])}
-    proc = subprocess.run([sys.executable, "-c", PROBE, json.dumps(commands), json.dumps(HEAVY)], capture_output=True,
+    proc = subprocess.run([sys.executable, "-c", PROBE, json.dumps(commands), json.dumps(heavy)], capture_output=True,
                           text=True, env=env, timeout=60)
     assert proc.returncode == 0, proc.stderr
     return json.loads(proc.stdout)
@@ -58,6 +63,13 @@ def loaded_by(*commands: list[str]) -> list[str]:
 ], ids=["parser", "help", "command-help", "cameras"])
 def test_the_command_line_starts_without_the_heavy_libraries(commands):
     assert loaded_by(*commands) == []
+
+
+def test_a_single_field_plan_loads_neither_the_optimiser_nor_the_fleet_split(tmp_path):
+    plan = ["plan", str(EXAMPLE), "--takeoff", "3.19680,43.38079", "--landing", "3.19636,43.38180", "--time-limit", "2",
+            "--format", "summary", "--out", str(tmp_path / "out"), "-q"]
+    assert loaded_by(plan, heavy=("scipy.optimize", "scipy.sparse.csgraph", "aerocover.fleet.split")) == []
+    assert (tmp_path / "out" / "summary.json").is_file()
 
 
 def test_every_builtin_planner_is_registered_by_the_module_named():

@@ -11,9 +11,22 @@ The pipeline: :mod:`.model` (the fleet problem and its checks),
 :mod:`.report` and :mod:`.plot` (summaries and the picture).
 """
 
-from .model import FleetProblem, Vehicle, fleet_from_instance, make_fleet
-from .plan import FleetParams, FleetResult, VehiclePlan, plan_fleet, sorties_needed
-from .split import SplitParams, balanced_split, check_split, sweep_time, voronoi_split
+#: The module of each public name, imported on first use: :func:`aerocover.problem.diagnose` uses
+#: :mod:`.feasible` on every plan, and the split (SciPy's graphs) is wanted only by a fleet.
+_LAZY = {
+    **dict.fromkeys(("FleetProblem", "Vehicle", "fleet_from_instance", "make_fleet"), "model"),
+    **dict.fromkeys(("FleetParams", "FleetResult", "VehiclePlan", "plan_fleet", "sorties_needed"), "plan"),
+    **dict.fromkeys(("SplitParams", "balanced_split", "check_split", "sweep_time", "voronoi_split"), "split"),
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "FleetParams",

@@ -448,7 +448,9 @@ def plan_route(
 
     def solver(problem: Problem) -> Result:
         try:
-            r = solve(problem, planner, rng=rng, stop=stop, callback=callback)
+            # no lower bound on the turns: a mission does not report it, and its programme (SciPy's HiGHS) takes
+            # longer to import than a small field takes to plan
+            r = solve(problem, planner, rng=rng, stop=stop, callback=callback, bound=False)
         except NoPathError:
             failed.append(planner if isinstance(planner, str) else getattr(planner, "__name__", "custom"))
             raise
