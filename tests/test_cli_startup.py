@@ -7,11 +7,13 @@ and ``aerocover cameras`` print in a fraction of a second. Counted in
 ``sys.modules`` of a fresh interpreter, not timed.
 
 A single field's plan needs neither SciPy's optimiser (the lower bound on
-turns, which a mission does not report) nor the fleet's split.
+turns, which a mission does not report) nor the fleet's split. And the
+process ends without Python's last garbage collections over all of it.
 """
 
 from __future__ import annotations
 
+import gc
 import importlib
 import json
 import os
@@ -23,6 +25,7 @@ import pytest
 
 import aerocover
 from aerocover import cost, options
+from aerocover.cli import main
 from aerocover.planners import BUILTIN, PLANNERS
 
 HEAVY = ("ortools", "numba", "scipy.optimize", "pandas", "matplotlib", "numpy", "shapely", "pyproj")
@@ -81,3 +84,16 @@ def test_every_builtin_planner_is_registered_by_the_module_named():
 
 def test_the_command_line_offers_the_flight_models_there_are():
     assert tuple(cost.FLIGHT_MODELS) == options.FLIGHT_MODEL_NAMES
+
+
+def test_only_the_process_command_line_leaves_its_objects_to_the_system(monkeypatch, capsys):
+    # main() of the console script freezes the garbage collector as the process ends; a caller's main([...]) does not
+    monkeypatch.setattr(sys, "argv", ["aerocover", "cameras"])
+    frozen = gc.get_freeze_count()
+    assert main(["cameras"]) == 0 and gc.get_freeze_count() == frozen
+    try:
+        assert main() == 0
+        assert gc.get_freeze_count() > frozen
+    finally:
+        gc.unfreeze()
+    assert "phantom4rtk" in capsys.readouterr().out

@@ -9,6 +9,7 @@ path exists; nothing is written then.
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import logging
 import os
@@ -196,6 +197,16 @@ def main(argv: list[str] | None = None) -> int:
     not be written (a read-only folder, a full disk), 130 interrupted
     (SIGINT, Ctrl-C), 143 terminated (SIGTERM); interrupted runs write nothing.
     """
+    try:
+        return _interruptible(argv)
+    finally:
+        if argv is None:
+            # the process ends with its command: Python's last garbage collections would walk every object that
+            # numpy, OR-Tools, numba and matplotlib made, a second after a plan, for memory the system frees at once
+            gc.freeze()
+
+
+def _interruptible(argv: list[str] | None) -> int:
     allow_searches()
     try:
         with stop_on_signals():
