@@ -87,13 +87,15 @@ def test_the_command_line_offers_the_flight_models_there_are():
 
 
 def test_only_the_process_command_line_leaves_its_objects_to_the_system(monkeypatch, capsys):
-    # main() of the console script freezes the garbage collector as the process ends; a caller's main([...]) does not
+    # main() of the console script collects garbage less often and freezes the collector as the process ends;
+    # a caller's main([...]) leaves the collector alone
     monkeypatch.setattr(sys, "argv", ["aerocover", "cameras"])
-    frozen = gc.get_freeze_count()
-    assert main(["cameras"]) == 0 and gc.get_freeze_count() == frozen
+    frozen, threshold = gc.get_freeze_count(), gc.get_threshold()
+    assert main(["cameras"]) == 0 and gc.get_freeze_count() == frozen and gc.get_threshold() == threshold
     try:
         assert main() == 0
-        assert gc.get_freeze_count() > frozen
+        assert gc.get_freeze_count() > frozen and gc.get_threshold()[0] > threshold[0]
     finally:
         gc.unfreeze()
+        gc.set_threshold(*threshold)
     assert "phantom4rtk" in capsys.readouterr().out

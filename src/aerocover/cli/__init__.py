@@ -197,6 +197,10 @@ def main(argv: list[str] | None = None) -> int:
     not be written (a read-only folder, a full disk), 130 interrupted
     (SIGINT, Ctrl-C), 143 terminated (SIGTERM); interrupted runs write nothing.
     """
+    if argv is None:
+        # the process lives for one command and imports some 190,000 objects: at Python's default thresholds its
+        # garbage collections would take 0.35 s of a small plan, walking them all three times; these, 0.15 s
+        gc.set_threshold(50_000, 20, 10)
     try:
         return _interruptible(argv)
     finally:
