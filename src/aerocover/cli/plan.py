@@ -17,16 +17,9 @@ import threading
 import time
 from pathlib import Path
 
-from ..cost import FLIGHT_MODELS
 from ..errors import InputError
-from ..field import read_field
-from ..io import MANIFEST, FolderLock, OutputFolder, check_path, refuse_inputs
-from ..mission import OUTPUTS, parse_formats, plan_field, summary_text, write_outputs
-from ..mission.model import TRIGGERS
-from ..mission.pipeline import (CELL_RULES, ENDURANCE_MIN, HEADINGS, HOLES, MAX_CELLS, MAX_ITEMS, MIN_VIEWS, PATTERNS,
-                                field_identity, waypoint_limit)
-from ..mission.waypoints import STYLES
-from ..terrain import FRAMES, TOLERANCE_M
+from ..options import (CELL_RULES, ENDURANCE_MIN, FLIGHT_MODEL_NAMES, FRAMES, HEADINGS, HOLES, MAX_CELLS, MAX_ITEMS,
+                       MIN_VIEWS, OUTPUTS, PATTERNS, STYLES, TOLERANCE_M, TRIGGERS)
 from . import add_verbosity
 from .plan_fleet import add_fleet_arguments, run_fleet_plan, wants_fleet
 
@@ -96,7 +89,7 @@ def add_survey_arguments(p: argparse.ArgumentParser) -> None:
                     help="cut a mission of more than --max-items (or more waypoints than a DJI wayline or Litchi mission"
                          " holds) into sorties flown one after the other, instead of refusing it")
     pl.add_argument("--accel", type=float, default=None, metavar="M/S2", help="acceleration for flight times (default: the flight model's)")
-    pl.add_argument("--flight-model", choices=list(FLIGHT_MODELS), default="arducopter",
+    pl.add_argument("--flight-model", choices=list(FLIGHT_MODEL_NAMES), default="arducopter",
                     help="flight times: arducopter (fitted to ArduPilot Copter, default) or point-mass (the earlier IRIS+ model)")
     o = p.add_argument_group("mission")
     o.add_argument("--waypoints", choices=STYLES, default="compact",
@@ -305,11 +298,19 @@ def ground_station_options(args: argparse.Namespace, formats: list[str]) -> dict
         if "litchi" in formats and not 0 < args.speed <= litchi.MAX_SPEED_M_S:
             raise InputError(f"--format litchi: Litchi flies waypoint missions at up to {litchi.MAX_SPEED_M_S:g} m/s,"
                              f" not --speed {args.speed:g}")
+    from ..mission.pipeline import waypoint_limit
+
     limit = waypoint_limit(formats)
     return {"waypoint_limit": limit} if limit is not None else {}
 
 
 def run(args: argparse.Namespace) -> int:
+    # the field pipeline (shapely, pyproj, the planners, matplotlib) is loaded only to plan, not for --help
+    from ..field import read_field
+    from ..io import MANIFEST, FolderLock, OutputFolder, check_path, refuse_inputs
+    from ..mission import parse_formats, plan_field, summary_text, write_outputs
+    from ..mission.pipeline import field_identity
+
     formats = parse_formats(args.format, args.camera)
     show = args.progress == "always" or (args.progress == "auto" and sys.stderr.isatty() and not args.quiet)
     if args.time_limit is not None and not args.time_limit > 0:

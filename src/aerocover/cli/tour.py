@@ -19,9 +19,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from ..io import FolderLock, OutputFolder, check_path
-from ..mission import OUTPUTS, parse_formats
-from ..mission.pipeline import HOLES
+from ..options import HOLES, OUTPUTS
 from . import add_verbosity
 from .plan import add_survey_arguments, ground_station_options, positive_int, survey_options
 
@@ -89,6 +87,8 @@ def run(args: argparse.Namespace) -> int:
     from ..tour import plan_tour, summary_text, write_tour
     from ..tour.report import REPORTS, tour_identity
     from ..tour.route import ITERATIONS
+    from ..io import FolderLock, OutputFolder, check_path
+    from ..mission import parse_formats
 
     formats = parse_formats(args.format, args.camera)
     check_path(args.out, "--out")
