@@ -28,7 +28,7 @@ from aerocover.cli import main
 
 FILES = ("mission.plan", "mission.waypoints", "summary.json", "parcel.json")
 # a given grid angle: the parcels are planned in a quarter of a second instead of two (no angle search)
-OPTIONS = ["--altitude", "40", "--grid-angle", "0", "--planner", "construct", "--time-limit", "1", "--format", "plan,waypoints,summary"]
+OPTIONS = ["--altitude", "40", "--grid-angle", "0", "--planner", "construct", "--work", "1", "--format", "plan,waypoints,summary"]
 L93 = pyproj.Transformer.from_crs(4326, 2154, always_xy=True)
 
 
