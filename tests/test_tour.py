@@ -249,6 +249,20 @@ def test_the_default_pattern_gives_the_same_files_on_an_idle_and_a_busy_machine(
     assert all(p.get("planner", {}).get("time_limit_bound", False) is False for p in planned)
 
 
+def test_a_second_run_into_a_tour_being_written_is_refused(tmp_path, capsys):
+    """One run at a time writes to a folder, as for plan and batch: the second refuses at once, and leaves no lock."""
+    from aerocover.io import LOCK, FolderLock
+
+    layer = _layer(tmp_path / "v.gpkg", [_parcel(k) for k in range(2)])
+    out = tmp_path / "out"
+    with FolderLock(out):
+        assert _tour(layer, out) == 2
+        err = capsys.readouterr().err
+        assert "another aerocover run is writing to" in err and err.count("\n") == 1
+        assert not (out / "tour.json").exists()
+    assert _tour(layer, out) == 0 and (out / "tour.json").exists() and not (out / LOCK).exists()
+
+
 def test_a_parcel_larger_than_a_battery_is_cut_and_its_last_piece_shares(tmp_path):
     big = box(-0.2950, 45.5150, -0.2950 + 130 / 78_000, 45.5150 + 100 / 111_130)  # 1.3 ha: two batteries of 5 min
     polys = [big] + [_parcel(k) for k in (2, 3, 6)]
