@@ -30,7 +30,7 @@ SOUTH = "3.19680,43.38079"
 @pytest.fixture(scope="module")
 def fleet_plan():
     vehicles = [parse_uav(SOUTH, 1), parse_uav(f"{NORTH}:{NORTH}", 2)]
-    return plan_fleet_field(EXAMPLE, vehicles, altitude_m=60, planner=planner(), time_limit=10)
+    return plan_fleet_field(EXAMPLE, vehicles, altitude_m=60, planner=planner(), work=1.0)
 
 
 def test_every_cell_is_flown_by_exactly_one_vehicle(fleet_plan):
@@ -134,7 +134,8 @@ def test_endurance_from_a_fleet_file_gives_sorties(tmp_path):
     )
     specs = read_fleet_file(fleet_file)
     assert [s.name for s in specs] == ["slow", "fast"] and specs[0].endurance_s == 180.0
-    plan = plan_fleet_field(EXAMPLE, specs, altitude_m=25, planner=planner(), time_limit=10)
+    # at 35 m on a given grid angle with the sweep constructor: 72 cells, the slow vehicle's 21 in two sorties
+    plan = plan_fleet_field(EXAMPLE, specs, altitude_m=35, grid_angle=0.0, planner="construct", work=0.5)
     slow, fast = plan.summary()["fleet"]["vehicles"]
     assert slow["sorties"] >= 2 and fast["sorties"] == 1  # the fast one has the default 20 min
     sorties = plan.plans[0].sorties
@@ -152,7 +153,7 @@ def test_endurance_from_a_fleet_file_gives_sorties(tmp_path):
 def test_cli_plans_a_fleet(tmp_path, capsys):
     out = tmp_path / "mission"
     code = main(["plan", str(EXAMPLE), "--uav", SOUTH, "--uav", f"{NORTH}:{NORTH}", "--altitude", "60",
-                 "--planner", planner(), "--out", str(out), "--format", "plan,kml,summary", "--json"])
+                 "--planner", planner(), "--work", "1", "--out", str(out), "--format", "plan,kml,summary", "--json"])
     assert code == 0
     summary = json.loads(capsys.readouterr().out)
     assert len(summary["fleet"]["vehicles"]) == 2

@@ -352,6 +352,7 @@ def plan_fleet_field(
     planner="auto",
     seed: int = 0,
     time_limit: float | None = None,
+    work: float | None = None,
     max_cells: int = MAX_CELLS,
     allow_high: bool = False,
     connectivity: int = 8,
@@ -379,8 +380,8 @@ def plan_fleet_field(
     """Split a field among ``vehicles`` and plan one mission each.
 
     The options are those of :func:`aerocover.mission.plan_field`; ``speed``
-    is the default for vehicles without their own. ``time_limit`` applies
-    to every planner run (the search plans each part a few times);
+    is the default for vehicles without their own. ``time_limit`` and
+    ``work`` apply to every planner run (the search plans each part a few times);
     ``callback`` is passed to every planner run. ``split`` is that of
     :func:`aerocover.fleet.plan_fleet` (the nearest-site baselines are for
     benchmarks). With ``dem`` every vehicle flies its part at the height
@@ -447,7 +448,7 @@ def plan_fleet_field(
         endurance_s=[v.endurance_s for v in vehicles], name=fld.name,
     )
     _, seeds = _child_seeds(seed, fleet.k)
-    stop = Stop(time_limit=time_limit) if time_limit else Stop()
+    stop = Stop(time_limit=time_limit or None, work=work)
 
     def sub_grid(problem) -> tuple[np.ndarray, FieldGrid]:
         rc = problem.grid.cell_rc
@@ -491,7 +492,7 @@ def plan_fleet_field(
             takeoff_m=points_m[k][0], landing_m=points_m[k][1], note=notes[k], trigger=trigger, seed=seeds[k],
             started=t0, name=f"{fld.name} {names[k]}", style=waypoints, holes=holes,
             endurance_s=batteries["endurance_s"], max_items=max_items, split=split_missions,
-            options={"planner": str(planner), "time_limit": time_limit, "vehicle": names[k], "pattern": pattern,
+            options={"planner": str(planner), "time_limit": time_limit, "work": work, "vehicle": names[k], "pattern": pattern,
                      "holes": holes, "candidates": tried},
             terrain=terrains[k], heading=heading, views=False,
         )
