@@ -146,6 +146,11 @@ def plan_parcel(parcel, job: Job) -> dict:
 _CONTEXT = None
 _LOCK = threading.Lock()
 
+#: What every parcel's planning imports, loaded once by the fork server rather than in each parcel's process
+#: (two to three seconds a parcel otherwise, more than the planning of a small parcel takes); the planners too.
+PRELOAD = ("aerocover.batch.task", "aerocover.mission.pipeline", "aerocover.bounds", "aerocover.views", "aerocover.fleet",
+           "aerocover.mission.qgc", "aerocover.mission.wpl")
+
 
 def _context():
     """The worker's fork server, started once, with the planning modules loaded."""
@@ -153,7 +158,9 @@ def _context():
     with _LOCK:
         if _CONTEXT is None:
             ctx = multiprocessing.get_context("forkserver")
-            ctx.set_forkserver_preload(["__main__", "aerocover.batch.task", "aerocover.mission.pipeline"])
+            from ..planners import BUILTIN
+
+            ctx.set_forkserver_preload(["__main__", *PRELOAD, *(f"aerocover.planners.{m}" for m in BUILTIN)])
             _CONTEXT = ctx
     return _CONTEXT
 
