@@ -27,8 +27,10 @@ from aerocover.batch import Job, iter_parcels, make_client, options_sha, run_bat
 from aerocover.cli import main
 
 FILES = ("mission.plan", "mission.waypoints", "summary.json", "parcel.json")
-# a given grid angle: the parcels are planned in a quarter of a second instead of two (no angle search)
-OPTIONS = ["--altitude", "40", "--grid-angle", "0", "--planner", "construct", "--time-limit", "1", "--format", "plan,waypoints,summary"]
+# a given grid angle (no angle search), a small work budget, 80 m (ten cells a parcel): each parcel is planned in a
+# tenth of a second, the same on any machine
+OPTIONS = ["--altitude", "80", "--grid-angle", "0", "--planner", "construct", "--work", "0.5", "--format", "plan,waypoints,summary"]
+FARM = 6
 L93 = pyproj.Transformer.from_crs(4326, 2154, always_xy=True)
 
 
@@ -56,26 +58,27 @@ def _write_layer(path, polys, *, names=None, takeoffs=None):
     return path
 
 
-@pytest.fixture(scope="module")
-def client():
-    c = make_client(workers=2)
-    yield c
-    cluster = c.cluster
-    c.close()
-    cluster.close()
+@pytest.fixture
+def client(batch_client):
+    return batch_client
+
+
+def _on(client) -> list[str]:
+    """The batch options that plan on ``client``'s cluster."""
+    return ["--scheduler", client.scheduler.address]
 
 
 @pytest.fixture
 def farm(tmp_path):
-    polys = [_parcel(k) for k in range(20)]
+    polys = [_parcel(k) for k in range(FARM)]
     corner = polys[3].exterior.coords[0]
-    takeoffs = [None] * 20
+    takeoffs = [None] * FARM
     takeoffs[3] = (round(corner[0], 7), round(corner[1], 7))  # this one's take-off is in its attributes
     return _write_layer(tmp_path / "farm.gpkg", polys, takeoffs=takeoffs), polys, takeoffs
 
 
 def _job(out, **kw):
-    kwargs = dict(camera="phantom4rtk", altitude_m=40.0, grid_angle=0.0, planner="construct", time_limit=1.0, seed=0)
+    kwargs = dict(camera="phantom4rtk", altitude_m=80.0, grid_angle=0.0, planner="construct", work=0.5, seed=0)
     formats = ("plan", "waypoints", "summary")
     return Job(out=str(out), plan_kwargs=kwargs, formats=formats, options_sha=options_sha(kwargs, formats), **kw)
 
@@ -95,9 +98,9 @@ def test_batch_gives_the_missions_plan_gives_each_parcel(farm, tmp_path, capsys)
     code = main(["batch", str(path), "--out", str(out), "--workers", "2", "--id-field", "code", *OPTIONS, "-q"])
     assert code == 0
     rows = _rows(out)
-    assert [r["id"] for r in rows] == [f"F{k + 1:03d}" for k in range(20)]
+    assert [r["id"] for r in rows] == [f"F{k + 1:03d}" for k in range(FARM)]
     assert {r["status"] for r in rows} == {"planned"}
-    for k in (0, 3, 7, 12, 19):  # each against the parcel planned alone, as a person would
+    for k in (0, 3, 5):  # each against the parcel planned alone, as a person would
         alone = tmp_path / f"alone{k}"
         points = ["--takeoff", "{:.7f},{:.7f}".format(*polys[3].exterior.coords[0])] if k == 3 else []
         assert main(["plan", str(path), "--feature", str(k + 1), "--out", str(alone), *points, *OPTIONS, "-q"]) == 0
@@ -108,35 +111,35 @@ def test_batch_gives_the_missions_plan_gives_each_parcel(farm, tmp_path, capsys)
     tk = json.loads((out / "F004" / "summary.json").read_text())["mission"]["takeoff"]
     assert tk == pytest.approx(list(polys[3].exterior.coords[0]), abs=1e-7)
     doc = json.loads((out / "batch.json").read_text())
-    assert doc["parcels"] == 20 and doc["planned"] == 20 and doc["failed"] == 0
+    assert doc["parcels"] == FARM and doc["planned"] == FARM and doc["failed"] == 0
     assert (out / "overview.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     page = (out / "index.html").read_text()
-    assert all(f'id="parcel-F{k + 1:03d}"' in page for k in range(20))
+    assert all(f'id="parcel-F{k + 1:03d}"' in page for k in range(FARM))
     assert "http://" not in page and "https://" not in page  # nothing from the network
 
 
 def test_rerun_skips_finished_parcels_and_replans_a_changed_one(farm, tmp_path, client):
     path, polys, takeoffs = farm
     out = tmp_path / "b"
-    first = run_batch(iter_parcels(path, id_field="code", limit=8), _job(out), client)
-    assert first.count("planned") == 8
-    stamp = {k: (out / f"F{k + 1:03d}" / "parcel.json").stat().st_mtime_ns for k in range(8)}
-    again = run_batch(iter_parcels(path, id_field="code", limit=8), _job(out), client)
+    first = run_batch(iter_parcels(path, id_field="code", limit=4), _job(out), client)
+    assert first.count("planned") == 4
+    stamp = {k: (out / f"F{k + 1:03d}" / "parcel.json").stat().st_mtime_ns for k in range(4)}
+    again = run_batch(iter_parcels(path, id_field="code", limit=4), _job(out), client)
     assert all(r.get("resumed") for r in again.rows)
     moved = list(polys)
-    moved[5] = shapely.affinity.scale(polys[5], 1.3, 1.0)
+    moved[2] = shapely.affinity.scale(polys[2], 1.3, 1.0)
     _write_layer(path, moved, takeoffs=takeoffs)
-    third = run_batch(iter_parcels(path, id_field="code", limit=8), _job(out), client)
+    third = run_batch(iter_parcels(path, id_field="code", limit=4), _job(out), client)
     replanned = [r["id"] for r in third.rows if not r.get("resumed")]
-    assert replanned == ["F006"]
-    assert (out / "F006" / "parcel.json").stat().st_mtime_ns > stamp[5]
-    assert all((out / f"F{k + 1:03d}" / "parcel.json").stat().st_mtime_ns == stamp[k] for k in range(8) if k != 5)
+    assert replanned == ["F003"]
+    assert (out / "F003" / "parcel.json").stat().st_mtime_ns > stamp[2]
+    assert all((out / f"F{k + 1:03d}" / "parcel.json").stat().st_mtime_ns == stamp[k] for k in range(4) if k != 2)
     # other options: every parcel replanned
-    other = run_batch(iter_parcels(path, id_field="code", limit=3), replace(_job(out), options_sha="other"), client)
+    other = run_batch(iter_parcels(path, id_field="code", limit=2), replace(_job(out), options_sha="other"), client)
     assert not any(r.get("resumed") for r in other.rows)
 
 
-def test_bad_parcels_are_reported_and_the_rest_plan(tmp_path, capsys):
+def test_bad_parcels_are_reported_and_the_rest_plan(tmp_path, capsys, client):
     good = [_parcel(k) for k in range(4)]
     bowtie = Polygon([(-0.29, 45.52), (-0.289, 45.5205), (-0.289, 45.52), (-0.29, 45.5205)])  # self-intersecting
     sliver = Polygon([(-0.29, 45.521), (-0.2895, 45.521), (-0.2890, 45.521), (-0.29, 45.521)])  # a line, once reprojected a sliver
@@ -146,7 +149,7 @@ def test_bad_parcels_are_reported_and_the_rest_plan(tmp_path, capsys):
     takeoffs[6] = (-0.20, 45.52)  # some 7 km away
     path = _write_layer(tmp_path / "mixed.gpkg", polys, takeoffs=takeoffs)
     out = tmp_path / "m"
-    code = main(["batch", str(path), "--out", str(out), "--workers", "2", *OPTIONS])
+    code = main(["batch", str(path), "--out", str(out), *_on(client), *OPTIONS])
     assert code == 5  # finished, some failed
     rows = {r["number"]: r for r in _rows(out)}
     assert [rows[str(k)]["status"] for k in range(1, 9)] == ["planned", "failed", "planned", "failed", "failed", "planned",
@@ -163,15 +166,15 @@ def test_bad_parcels_are_reported_and_the_rest_plan(tmp_path, capsys):
 
 
 def test_a_parcel_past_its_deadline_is_stopped_and_failed(tmp_path, client):
-    big = box(-0.30, 45.50, -0.28, 45.51)  # 174 ha at 40 m: 9,500 cells, some 45 s of planning on a quiet core
+    big = box(-0.30, 45.50, -0.28, 45.51)  # 174 ha at 40 m: 9,800 cells, some 2 minutes of planning on a quiet core
     path = _write_layer(tmp_path / "two.gpkg", [big, _parcel(0)])
     out = tmp_path / "t"
     t0 = time.monotonic()
-    job = replace(_job(out), timeout_s=15.0, plan_kwargs=dict(_job(out).plan_kwargs, max_cells=100000, grid_angle="auto"))
+    job = replace(_job(out), timeout_s=10.0, plan_kwargs=dict(_job(out).plan_kwargs, max_cells=100000, altitude_m=40.0))
     result = run_batch(iter_parcels(path), job, client)
     assert time.monotonic() - t0 < 60
     first, second = result.rows
-    assert first["status"] == "failed" and "stopped after 15 s" in first["error"]
+    assert first["status"] == "failed" and "stopped after 10 s" in first["error"]
     assert second["status"] == "planned"
     assert not (out / first["id"]).exists()
 
@@ -185,7 +188,7 @@ def test_a_worker_killed_mid_batch(farm, tmp_path):
         killed = []
 
         def kill_once(counts):
-            if counts["done"] >= 3 and not killed:
+            if counts["done"] >= 2 and not killed:
                 os.kill(victim, signal.SIGKILL)
                 killed.append(victim)
 
@@ -196,36 +199,37 @@ def test_a_worker_killed_mid_batch(farm, tmp_path):
         c.close()
         cluster.close()
     assert killed
-    assert [r["id"] for r in result.rows] == [f"F{k + 1:03d}" for k in range(20)]
+    assert [r["id"] for r in result.rows] == [f"F{k + 1:03d}" for k in range(FARM)]
     assert all(r["status"] == "planned" for r in result.rows)
     assert all(_whole(out / r["id"]) for r in result.rows)
     staged = [p for p in out.iterdir() if p.name.startswith(".") and p.name.endswith(".part")]
     assert staged == []
 
 
-def test_interrupted_batch_keeps_finished_parcels_and_resumes(farm, tmp_path):
+def test_interrupted_batch_keeps_finished_parcels_and_resumes(farm, tmp_path, client):
     path = farm[0]
     out = tmp_path / "i"
-    # the angle searched, so that parcels take a couple of seconds each and the interrupt comes in the middle
-    cmd = [sys.executable, "-m", "aerocover", "batch", str(path), "--out", str(out), "--workers", "2", "--id-field", "code",
-           *OPTIONS, "--grid-angle", "auto"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # at 40 m with the angle searched, so that parcels take a couple of seconds each and the interrupt comes in the
+    # middle; in a process of its own, with a cluster of its own, which the interrupt closes
+    words = ["batch", str(path), "--out", str(out), "--id-field", "code", *OPTIONS, "--altitude", "40", "--grid-angle", "auto"]
+    proc = subprocess.Popen([sys.executable, "-m", "aerocover", *words, "--workers", "2"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(list(out.glob("*/parcel.json"))) < 3:
-        time.sleep(0.2)
+    while time.monotonic() < deadline and len(list(out.glob("*/parcel.json"))) < 2:
+        time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130
     assert "interrupted" in err and "resumes" in err
     finished = sorted(p.parent.name for p in out.glob("*/parcel.json"))
-    assert 3 <= len(finished) < 20
+    assert 2 <= len(finished) < FARM
     for name in finished:
         assert _whole(out / name)
-    again = subprocess.run(cmd + ["-q"], capture_output=True, text=True, timeout=300)
-    assert again.returncode == 0, again.stderr
+    # the same command again (on another cluster: where the parcels are planned is not what they are planned from)
+    assert main([*words, *_on(client), "-q"]) == 0
     doc = json.loads((out / "batch.json").read_text())
     resumed = sorted(r["id"] for r in doc["rows"] if r.get("resumed"))
-    assert set(finished) <= set(resumed) and doc["planned"] == 20
+    assert set(finished) <= set(resumed) and doc["planned"] == FARM
 
 
 def test_batch_bad_input_is_one_line(tmp_path, capsys):
@@ -268,7 +272,7 @@ def test_index_page_in_headless_chromium(farm, tmp_path, client):
     assert console == []
 
 
-def test_batch_follows_the_terrain_of_one_dem_for_every_parcel(tmp_path):
+def test_batch_follows_the_terrain_of_one_dem_for_every_parcel(tmp_path, client):
     import rasterio
     from rasterio.transform import from_origin
 
@@ -288,7 +292,7 @@ def test_batch_follows_the_terrain_of_one_dem_for_every_parcel(tmp_path):
                        transform=from_origin(x0, y1, res, res)) as dst:
         dst.write(z, 1)
     out = tmp_path / "t"
-    assert main(["batch", str(path), "--out", str(out), "--workers", "2", "--id-field", "code", "--dem", str(dem),
+    assert main(["batch", str(path), "--out", str(out), *_on(client), "--id-field", "code", "--dem", str(dem),
                  *OPTIONS, "-q"]) == 0
     rows = _rows(out)
     assert [r["status"] for r in rows] == ["planned"] * 3
@@ -298,18 +302,18 @@ def test_batch_follows_the_terrain_of_one_dem_for_every_parcel(tmp_path):
         s = json.loads((out / r["id"] / "summary.json").read_text())
         t = s["terrain"]
         assert t["dem"].endswith("dem.tif") and t["altitude_frame"] == "relative"
-        assert t["photo_height_above_ground_m"]["min"] == pytest.approx(40.0, abs=0.5)
+        assert t["photo_height_above_ground_m"]["min"] == pytest.approx(80.0, abs=0.5)
         loader = mavwp.MAVWPLoader()
         loader.load(str(out / r["id"] / "mission.waypoints"))
         alts = [loader.wp(k).z for k in range(1, loader.count()) if loader.wp(k).command == 16]
         assert max(alts) - min(alts) > 5  # the waypoints climb with the ground, relative to the take-off point's
     # the same command again skips them all; another DEM replans them all
-    assert main(["batch", str(path), "--out", str(out), "--workers", "2", "--id-field", "code", "--dem", str(dem),
+    assert main(["batch", str(path), "--out", str(out), *_on(client), "--id-field", "code", "--dem", str(dem),
                  *OPTIONS, "-q"]) == 0
     assert all(r.get("resumed") for r in json.loads((out / "batch.json").read_text())["rows"])
     with rasterio.open(dem, "r+") as dst:
         dst.write(z + 10.0, 1)
-    assert main(["batch", str(path), "--out", str(out), "--workers", "2", "--id-field", "code", "--dem", str(dem),
+    assert main(["batch", str(path), "--out", str(out), *_on(client), "--id-field", "code", "--dem", str(dem),
                  *OPTIONS, "-q"]) == 0
     assert not any(r.get("resumed") for r in json.loads((out / "batch.json").read_text())["rows"])
 
@@ -335,11 +339,11 @@ def test_batch_never_replaces_its_input_or_a_users_file(tmp_path, capsys):
     assert sorted(p.name for p in out.iterdir()) == ["batch.json", "index.html"]
 
 
-def test_parcel_ids_that_name_the_batchs_files_get_other_folders(tmp_path, capsys):
+def test_parcel_ids_that_name_the_batchs_files_get_other_folders(tmp_path, capsys, client):
     names = ["batch.csv", "INDEX.html", "farm.gpkg", "plain"]
     path = _write_layer(tmp_path / "farm.gpkg", [_parcel(k) for k in range(4)], names=names)
     out = tmp_path  # the layer lies in the batch's folder, under a name a parcel also has
-    assert main(["batch", str(path), "--out", str(out), "--workers", "1", "--id-field", "name", *OPTIONS, "-q"]) == 0
+    assert main(["batch", str(path), "--out", str(out), *_on(client), "--id-field", "name", *OPTIONS, "-q"]) == 0
     rows = _rows(out)
     assert [r["id"] for r in rows] == ["batch.csv-1", "INDEX.html-2", "farm.gpkg-3", "plain"]
     assert all(_whole(out / r["id"]) for r in rows)
@@ -347,4 +351,4 @@ def test_parcel_ids_that_name_the_batchs_files_get_other_folders(tmp_path, capsy
     manifest = json.loads((out / ".aerocover-batch.json").read_text())
     assert sorted(manifest["files"]) == ["batch.csv", "batch.json", "index.html", "overview.png"]
     # the reports are aerocover's own now: the same command again rewrites them
-    assert main(["batch", str(path), "--out", str(out), "--workers", "1", "--id-field", "name", *OPTIONS, "-q"]) == 0
+    assert main(["batch", str(path), "--out", str(out), *_on(client), "--id-field", "name", *OPTIONS, "-q"]) == 0

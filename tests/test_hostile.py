@@ -16,6 +16,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 import zipfile
 
@@ -32,7 +33,7 @@ from aerocover.io import FolderLock
 
 from fieldplan_support import DATA, EXAMPLE
 
-FAST = ["--planner", "construct", "--time-limit", "1", "--grid-angle", "0", "-q"]
+FAST = ["--planner", "construct", "--work", "0.5", "--grid-angle", "0", "-q"]
 
 
 def _geojson(path, geom, props=None):
@@ -359,8 +360,8 @@ def _layer(path, n=4):
     return path
 
 
-BATCH = ["--id-field", "code", "--workers", "1", "--altitude", "40", "--grid-angle", "0", "--planner", "construct",
-         "--time-limit", "1", "--format", "plan,waypoints,summary", "-q"]
+BATCH = ["--id-field", "code", "--altitude", "80", "--grid-angle", "0", "--planner", "construct", "--work", "0.5",
+         "--format", "plan,waypoints,summary", "-q"]
 
 
 def _rows(out):
@@ -368,15 +369,16 @@ def _rows(out):
         return {r["id"]: r for r in csv.DictReader(f)}
 
 
-def test_a_resume_replans_what_is_not_whole_and_keeps_what_the_user_changed(tmp_path):
+def test_a_resume_replans_what_is_not_whole_and_keeps_what_the_user_changed(tmp_path, batch_client):
     layer = _layer(tmp_path / "farm.gpkg")
     out = tmp_path / "b"
-    assert main(["batch", str(layer), "--out", str(out), *BATCH]) == 0
+    on = ["--scheduler", batch_client.scheduler.address]
+    assert main(["batch", str(layer), "--out", str(out), *on, *BATCH]) == 0
     (out / "P1" / "mission.plan").unlink()
     (out / "P2" / "mission.waypoints").write_text("")
     summary = out / "P3" / "summary.json"
     summary.write_text(summary.read_text()[:100])
-    assert main(["batch", str(layer), "--out", str(out), *BATCH]) == 0
+    assert main(["batch", str(layer), "--out", str(out), *on, *BATCH]) == 0
     rows = json.loads((out / "batch.json").read_text())["rows"]
     resumed = {r["id"]: bool(r.get("resumed")) for r in rows}
     assert resumed == {"P1": False, "P2": False, "P3": False, "P4": True}
@@ -403,24 +405,22 @@ def _parcel_processes():
     return found
 
 
-def test_a_killed_planning_process_is_tried_again(tmp_path):
+def test_a_killed_planning_process_is_tried_again(tmp_path, batch_client):
     import pyogrio
 
-    from aerocover.batch import Job, iter_parcels, make_client, options_sha, run_batch
+    from aerocover.batch import Job, iter_parcels, options_sha, run_batch
 
     path = tmp_path / "two.gpkg"
-    big = _metres(box(0, 0, 700, 500), lon0=-0.30, lat0=45.51)  # an angle search of some seconds
+    big = _metres(box(0, 0, 200, 150), lon0=-0.30, lat0=45.51)  # 180 cells: some seconds of planning
     small = _metres(box(0, 0, 90, 50), lon0=-0.28, lat0=45.51)
     pyogrio.raw.write(str(path), np.array([shapely.to_wkb(big), shapely.to_wkb(small)], dtype=object),
                       [np.array(["BIG", "SMALL"], dtype=object)], fields=["code"], geometry_type="Polygon",
                       crs="EPSG:4326", driver="GPKG")
-    kwargs = dict(camera="phantom4rtk", altitude_m=40.0, grid_angle="auto", planner="construct", time_limit=1.0, seed=0)
+    kwargs = dict(camera="phantom4rtk", altitude_m=40.0, grid_angle=0.0, planner="construct", work=0.5, seed=0)
     formats = ("waypoints", "summary")
     job = Job(out=str(tmp_path / "k"), plan_kwargs=kwargs, formats=formats, options_sha=options_sha(kwargs, formats),
               timeout_s=120.0)
-    import threading
 
-    client = make_client(workers=1)
     killed, done = [], threading.Event()
 
     def kill_one():  # the first planning process seen is killed, as the out-of-memory killer would
@@ -434,20 +434,17 @@ def test_a_killed_planning_process_is_tried_again(tmp_path):
     killer = threading.Thread(target=kill_one, daemon=True)
     killer.start()
     try:
-        result = run_batch(iter_parcels(path, id_field="code"), job, client)
+        result = run_batch(iter_parcels(path, id_field="code"), job, batch_client)
     finally:
         done.set()
-        cluster = client.cluster
-        client.close()
-        cluster.close()
     assert killed
     rows = {r["id"]: r for r in result.rows}
     assert {r["status"] for r in rows.values()} == {"planned"}
     assert max(r["tries"] for r in rows.values()) == 2
 
 
-def test_a_cluster_started_by_hand_plans_every_parcel_with_a_worker_killed(tmp_path):
-    layer = _layer(tmp_path / "farm.gpkg", n=6)
+def test_a_cluster_started_by_hand_plans_every_parcel_with_a_worker_killed(tmp_path, capsys):
+    layer = _layer(tmp_path / "farm.gpkg")
     sched_file = tmp_path / "scheduler.json"
     env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
     dask = os.path.join(os.path.dirname(sys.executable), "dask")
@@ -462,16 +459,23 @@ def test_a_cluster_started_by_hand_plans_every_parcel_with_a_worker_killed(tmp_p
             procs.append(subprocess.Popen([dask, "worker", "--scheduler-file", str(sched_file), "--nthreads", "1",
                                            "--no-dashboard"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         out = tmp_path / "c"
-        cmd = [sys.executable, "-m", "aerocover", "batch", str(layer), "--out", str(out), "--scheduler", address, *BATCH[:2],
-               *BATCH[4:], "--grid-angle", "auto"]
-        batch = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        while time.monotonic() < deadline + 60 and len(list(out.glob("*/parcel.json"))) < 1 and batch.poll() is None:
-            time.sleep(0.2)
-        procs[1].send_signal(signal.SIGKILL)  # a worker dies mid-batch
-        _, err = batch.communicate(timeout=300)
-        assert batch.returncode == 0, err
+        done = threading.Event()
+
+        def kill_a_worker():  # once the first parcel is done: a worker dies mid-batch
+            while not done.is_set() and not list(out.glob("*/parcel.json")):
+                time.sleep(0.05)
+            procs[1].send_signal(signal.SIGKILL)
+
+        killer = threading.Thread(target=kill_a_worker, daemon=True)
+        killer.start()
+        try:  # the batch planned from this process: the cluster's own processes are the ones killed
+            code = main(["batch", str(layer), "--out", str(out), "--scheduler", address, *BATCH, "--grid-angle", "auto"])
+        finally:
+            done.set()
+            killer.join(30)
+        assert code == 0, capsys.readouterr().err
         rows = _rows(out)
-        assert len(rows) == 6 and {r["status"] for r in rows.values()} == {"planned"}
+        assert len(rows) == 4 and {r["status"] for r in rows.values()} == {"planned"}
     finally:
         for p in procs:
             p.kill()
