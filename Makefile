@@ -19,7 +19,7 @@ demo: $(BIN)/aerocover
 
 ## test: run the test suite
 test: $(BIN)/aerocover
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q --durations=15
 
 ## bench: the planner benchmark over the shared instances (long; writes docs/benchmarks.md)
 bench: $(BIN)/aerocover
