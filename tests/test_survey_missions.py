@@ -19,7 +19,8 @@ from aerocover.mission.pipeline import flown_waypoints, no_fly_zones
 
 from fieldplan_support import EXAMPLE, camera_replay
 
-FAST = dict(camera="phantom4rtk", altitude_m=40, planner="construct", time_limit=1.0)
+# the sweep constructor on a given angle at 60 m: the route the pipeline chooses is tested, not the planner's
+FAST = dict(camera="phantom4rtk", altitude_m=60, planner="construct", work=0.5, grid_angle=0.0)
 
 
 def _field_from_metres(metres, lon0=4.6, lat0=44.1, name="field"):
@@ -129,12 +130,12 @@ def test_lawnmower_pattern_by_name(tmp_path, capsys):
 
 def test_endurance_cuts_sorties_that_photograph_every_cell_once(tmp_path, capsys):
     out = tmp_path / "m"
-    code = main(["plan", str(EXAMPLE), "--altitude", "25", "--endurance", "2.5", "--planner", "construct",
-                 "--time-limit", "2", "--out", str(out), "--format", "waypoints,summary,png", "-q", "--json"])
+    code = main(["plan", str(EXAMPLE), "--altitude", "35", "--grid-angle", "0", "--endurance", "2", "--planner", "construct",
+                 "--work", "0.5", "--out", str(out), "--format", "waypoints,summary,png", "-q", "--json"])
     assert code == 0
     s = json.loads(capsys.readouterr().out)
     sorties = s["mission"]["sorties"]
-    assert len(sorties) >= 2 and all(q["time_s"] <= 150.0 for q in sorties)
+    assert len(sorties) >= 2 and all(q["time_s"] <= 120.0 for q in sorties)
     assert sorted(p.name for p in out.iterdir()) == sorted([".aerocover.json", "map.png", "summary.json"]
                                                           + [f"sortie{k + 1}" for k in range(len(sorties))])
     from pymavlink import mavwp
@@ -147,7 +148,8 @@ def test_endurance_cuts_sorties_that_photograph_every_cell_once(tmp_path, capsys
         shots.append(camera_replay(loader)[1])
     shots = np.concatenate(shots)
     assert len(shots) == s["grid"]["cells"]
-    plan = plan_field(EXAMPLE, altitude_m=25, endurance_min=2.5, planner="construct", time_limit=2)
+    # the grid the mission was planned on (it is laid before any route is planned: the lawnmower's is the same)
+    plan = plan_field(EXAMPLE, altitude_m=35, grid_angle=0.0, endurance_min=2.0, pattern="lawnmower")
     x, y = plan.field.projection.forward(shots[:, 0], shots[:, 1])
     d = np.hypot(x[:, None] - plan.grid.centres_m[:, 0], y[:, None] - plan.grid.centres_m[:, 1])
     assert d.min(axis=1).max() < 0.5 and sorted(d.argmin(axis=1).tolist()) == list(range(plan.grid.n))
@@ -155,8 +157,8 @@ def test_endurance_cuts_sorties_that_photograph_every_cell_once(tmp_path, capsys
 
 def test_max_items_refused_or_split(tmp_path, capsys):
     out = tmp_path / "m"
-    args = ["plan", str(EXAMPLE), "--altitude", "25", "--waypoints", "per-cell", "--max-items", "60",
-            "--planner", "construct", "--time-limit", "2", "--out", str(out), "-q"]
+    args = ["plan", str(EXAMPLE), "--altitude", "35", "--grid-angle", "0", "--waypoints", "per-cell", "--max-items", "60",
+            "--planner", "construct", "--work", "0.5", "--out", str(out), "-q"]
     assert main(args) == 2
     err = capsys.readouterr().err
     assert "more than --max-items 60" in err and err.count("\n") == 1 and not out.exists()

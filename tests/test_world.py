@@ -24,7 +24,8 @@ from aerocover.mission import plan_field, write_outputs
 
 from fieldplan_support import camera_replay, footprints
 
-FAST = dict(camera="phantom4rtk", altitude_m=40, planner="construct", time_limit=1.0)
+# where the planner and the grid's angle are not what is tested: the sweep constructor on a given angle, at 60 m
+FAST = dict(camera="phantom4rtk", altitude_m=60, planner="construct", work=0.5, grid_angle=0.0)
 NAV_TAKEOFF, NAV_LAND = 22, 21
 
 
@@ -105,7 +106,8 @@ def test_field_planned_from_the_command_line_anywhere(tmp_path, capsys, where, l
     out = tmp_path / "m"
     # typed as a person types it: separate words, negative numbers as they come
     words = ["plan", str(path), "--takeoff", f"{takeoff[0]},{takeoff[1]}", "--landing", f"{landing[0]},", f"{landing[1]}",
-             "--altitude", "40", "--planner", "construct", "--time-limit", "1", "--out", str(out), "--json"]
+             "--altitude", "60", "--grid-angle", "0", "--planner", "construct", "--work", "0.5", "--format", "waypoints",
+             "--out", str(out), "--json"]
     assert main(words) == 0
     summary = json.loads(capsys.readouterr().out)
     field = from_geometry(lonlat)
