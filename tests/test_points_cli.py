@@ -16,7 +16,8 @@ from fieldplan_support import DATA, EXAMPLE
 WEST = DATA / "fr_vineyard_rpg2022_346.geojson"  # western France, longitude -0.29
 SOUTH_OF_WEST = "-0.29400,45.51854"  # about 30 m south of the vineyard
 EAST_OF_WEST = "-0.29244,45.52030"  # about 30 m east of it
-FAST = ["--planner", "construct", "--time-limit", "2", "--format", "summary", "--json", "-q"]
+# the points are what is tested: a small grid (41 cells at 120 m), a given angle, the constructor ended by its work
+FAST = ["--altitude", "120", "--grid-angle", "0", "--planner", "construct", "--work", "0.5", "--format", "summary", "--json", "-q"]
 
 
 def _plan(capsys, tmp_path, field, *words):
