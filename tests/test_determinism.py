@@ -20,8 +20,10 @@ from aerocover.cli import main
 from fieldplan_support import DATA, EXAMPLE
 
 POINTS = ["--takeoff", "3.19680,43.38079", "--landing", "3.19636,43.38180"]
-# the default planner and grid search, on a smaller work budget than the default
-OPTIONS = ["--camera", "phantom4rtk", "--altitude", "60", "--work", "3", "-q"]
+# the default planner and grid search, on a smaller work budget than the default; the mission files and the summary
+# (the map is drawn from the same plan)
+OPTIONS = ["--camera", "phantom4rtk", "--altitude", "60", "--work", "1", "--format", "plan,waypoints,kml,geojson,csv,summary",
+           "-q"]
 
 
 def _burn(seconds: float) -> None:
@@ -53,10 +55,18 @@ def _plan(out, *extra) -> dict[str, bytes]:
     return _files(out)
 
 
-def test_the_same_mission_on_an_idle_and_a_busy_machine(tmp_path):
-    idle = _plan(tmp_path / "idle")
+@pytest.fixture(scope="module")
+def idle(tmp_path_factory) -> dict[str, bytes]:
+    """The example planned here, with nothing else running and every thread a search asks for."""
+    out = tmp_path_factory.mktemp("idle")
+    assert main(["plan", str(EXAMPLE), *POINTS, *OPTIONS, "--out", str(out)]) == 0
+    return _files(out)
+
+
+def test_the_same_mission_on_an_idle_and_a_busy_machine(idle, tmp_path):
+    # planned again in a process of its own (nothing it worked out before), beside a burner on each core
     ctx = multiprocessing.get_context("spawn")
-    burners = [ctx.Process(target=_burn, args=(60.0,), daemon=True) for _ in range(3)]
+    burners = [ctx.Process(target=_burn, args=(60.0,), daemon=True) for _ in range(2)]
     for b in burners:
         b.start()
     try:
@@ -73,25 +83,24 @@ def test_the_same_mission_on_an_idle_and_a_busy_machine(tmp_path):
     assert summary["timing"]["runtime_s"] > 0
 
 
-def test_the_same_mission_with_one_thread_or_more(tmp_path, capsys):
+def test_the_same_mission_with_one_thread_or_more(idle, tmp_path, capsys):
     from aerocover.stopping import set_threads
 
-    many = tmp_path / "many"
-    assert main(["plan", str(EXAMPLE), *POINTS, *OPTIONS, "--out", str(many)]) == 0
     set_threads(1)
     try:
         assert main(["plan", str(EXAMPLE), *POINTS, *OPTIONS, "--out", str(tmp_path / "one")]) == 0
     finally:
         set_threads(None)
     capsys.readouterr()
-    assert _files(many) == _files(tmp_path / "one")
+    assert _files(tmp_path / "one") == idle
 
 
 def test_a_time_limit_that_ends_a_search_is_said(tmp_path, capsys):
     # a work budget no machine finishes in a hundredth of a second
     out = tmp_path / "m"
-    assert main(["plan", str(EXAMPLE), *POINTS, "--camera", "phantom4rtk", "--altitude", "30", "--work", "200",
-                 "--time-limit", "0.01", "--pattern", "planner", "--out", str(out), "-q"]) == 0
+    assert main(["plan", str(EXAMPLE), *POINTS, "--camera", "phantom4rtk", "--altitude", "30", "--grid-angle", "0",
+                 "--work", "200", "--time-limit", "0.01", "--pattern", "planner", "--format", "summary", "--out", str(out),
+                 "-q"]) == 0
     capsys.readouterr()
     planner = json.loads((out / "summary.json").read_text())["planner"]
     assert planner["time_limit_s"] == 0.01 and planner["time_limit_bound"] is True
@@ -103,7 +112,7 @@ def test_solve_gives_the_same_path_twice(planner, capsys):
     runs = []
     for _ in range(2):
         instance = DATA / ("vineyard-area2.json" if planner == "harmony" else "holes-60-s11.json")
-        assert main(["solve", str(instance), "--planner", planner, "--work", "1",
+        assert main(["solve", str(instance), "--planner", planner, "--work", "0.5",
                      "--cell-size", "20", "--json"]) == 0
         result = json.loads(capsys.readouterr().out)
         runs.append((result["path"], result["objective_value"], result["status"]))

@@ -16,7 +16,8 @@ from fieldplan_support import DATA, EXAMPLE
 OUTPUT_NAMES = list(OUTPUTS.values())
 
 OTHER = DATA / "fr_vineyard_rpg2022_346.geojson"
-FAST = ["--planner", "construct", "--time-limit", "1", "-q"]
+# the folder is what is tested: small grids (80 m), the constructor on a given angle, ended by its work
+FAST = ["--altitude", "80", "--planner", "construct", "--work", "0.5", "--grid-angle", "0", "-q"]
 
 
 def _names(folder):
@@ -30,7 +31,7 @@ def test_replanning_the_same_field_leaves_no_stale_file(tmp_path, capsys):
     assert main(["plan", str(EXAMPLE), "--out", str(out), "--format", "plan,summary", *FAST]) == 0
     assert _names(out) == [".aerocover.json", "mission.plan", "summary.json"]
     # sorties replace the single mission, and the other way round
-    assert main(["plan", str(EXAMPLE), "--out", str(out), "--altitude", "25", "--endurance", "2.5", *FAST]) == 0
+    assert main(["plan", str(EXAMPLE), "--out", str(out), *FAST, "--altitude", "35", "--endurance", "2"]) == 0
     names = _names(out)
     assert "sortie1/mission.plan" in names and "mission.plan" not in names
     assert main(["plan", str(EXAMPLE), "--out", str(out), *FAST]) == 0
@@ -148,7 +149,7 @@ def test_a_run_killed_while_moving_its_files_in_leaves_a_folder_aerocover_knows(
         write_outputs(plan, out)
     monkeypatch.setattr(os, "replace", real)
     assert moved[0] == ".aerocover.json" and len(_names(out)) == 2  # the record went in first
-    assert main(["plan", str(EXAMPLE), "--out", str(out), "--grid-angle", "0", *FAST]) == 0
+    assert main(["plan", str(EXAMPLE), "--out", str(out), *FAST]) == 0
     assert _names(out) == sorted([".aerocover.json", *OUTPUT_NAMES])
 
 
