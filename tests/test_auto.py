@@ -41,22 +41,23 @@ def test_areas_above_exact_cells_skip_cp_sat(load):
 
 
 def test_large_areas_are_constructed_and_improved():
-    yy, xx = np.mgrid[0:30, 0:40]
-    mask = ((xx - 20) / 21.0) ** 2 + ((yy - 15) / 16.0) ** 2 <= 1.0
+    # an ellipse of 309 cells, above exact_cells (200); the turn bound's integer programme takes seconds on it
+    yy, xx = np.mgrid[0:16, 0:22]
+    mask = ((xx - 11) / 12.0) ** 2 + ((yy - 8) / 9.0) ** 2 <= 1.0
     grid = Grid.from_mask(mask, 8)
     rc = grid.cell_rc
     start = tuple(rc[np.argmin(rc[:, 1])].tolist())
     end = tuple(rc[np.argmax(rc[:, 1])].tolist())
     problem = make_problem(grid, start, end, CostModel(objective="turns"))
-    result = solve(problem, "auto", rng=0, stop=Stop(time_limit=2))  # no iteration limit: the heats run
-    assert grid.n > 200
+    result = solve(problem, "auto", rng=0, stop=Stop(work=2))  # no iteration limit: the heats run
+    assert grid.n > AutoParams().exact_cells
     assert result.extra["ran"] == ["construct", "lns"]
     assert "LNS" in result.message
     assert result.lower_bound is not None and result.gap is not None and 0 <= result.gap < 1
     assert result.cost.turns <= result.extra["start_cost"]
     # LNS first tried the best start of each sweep axis, then went on from the best of them
     assert result.extra["heats"] >= 2
-    again = solve(problem, "auto", rng=0, stop=Stop(time_limit=30, max_iterations=3))
+    again = solve(problem, "auto", rng=0, stop=Stop(max_iterations=3))
     assert again.extra["heats"] == 1  # a reproducible run goes on from the cheapest start at once
 
 

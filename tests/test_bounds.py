@@ -170,4 +170,6 @@ def test_large_areas_get_the_cycle_cover_bound_from_pdlp():
     from aerocover.planners.construct import construct_paths
 
     path = construct_paths(problem, np.random.default_rng(0), deadline=time.perf_counter())[0]
-    assert line_cover_bound(grid, ends=ends)[0] < bound <= problem.evaluate(path).turns
+    # the line-cover bound beside it, its integer programme cut short: its dual bound (59 here, 60 after its 20 s
+    # guard, 58 the relaxation's), all well below the cycle-cover bound (74)
+    assert line_cover_bound(grid, time_limit=0.05, ends=ends)[0] < bound <= problem.evaluate(path).turns
