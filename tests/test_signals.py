@@ -16,7 +16,7 @@ FIELD = DATA / "fr_vineyard_rpg2022_346.geojson"  # 120 cells: auto runs CP-SAT 
 @pytest.mark.parametrize("signum, code, word", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")])
 def test_signal_mid_search_stops_cleanly(tmp_path, signum, code, word):
     out = tmp_path / "m"
-    cmd = [sys.executable, "-m", "aerocover", "plan", str(FIELD), "--out", str(out), "--time-limit", "120",
+    cmd = [sys.executable, "-m", "aerocover", "plan", str(FIELD), "--out", str(out), "--work", "300",
            "--progress", "always"]
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.PIPE, env={**os.environ, "PYTHONUNBUFFERED": "1"})
     seen = b""
@@ -37,7 +37,7 @@ def test_signal_mid_search_stops_cleanly(tmp_path, signum, code, word):
     assert proc.returncode == code, err
     assert f"aerocover: {word}; the searches were stopped and nothing was written" in err
     assert "terminate called" not in err and "Traceback" not in err
-    assert stopped_in < 20  # not the 120 s time limit
+    assert stopped_in < 20  # not the 300 work-seconds asked for
     assert not out.exists() and not list(tmp_path.glob(".m.*"))
 
 
@@ -50,12 +50,11 @@ def test_thread_budget_holds_every_search_to_it():
     solver.parameters.num_workers = 8
     set_threads(1)
     try:
-        with solving(solver):
-            assert solver.parameters.num_workers == 1
+        # the searches' own jobs (LNS's windows) run one at a time; CP-SAT keeps its worker count, since its
+        # interleaved search gives the same answer for a given count only
         assert threads(2) == 1
-        idle = cp_model.CpSolver()  # 0: CP-SAT's every core
-        with solving(idle):
-            assert idle.parameters.num_workers == 1
+        with solving(solver):
+            assert solver.parameters.num_workers == 8
     finally:
         set_threads(None)
     assert threads(2) == 2

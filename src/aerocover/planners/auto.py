@@ -261,7 +261,9 @@ def plan_auto(
     ran: list[str] = ["construct"]
     small = problem.n <= params.exact_cells
     share = 0.02 if small else params.construct_share  # of the work, for sweep restarts
-    candidates = construct_paths(problem, streams[1], lns.construct, deadline=deadline, work=share * work)
+    # under a time limit the restarts get their share of it too (a sweep of a large area can take seconds)
+    restarts_end = deadline if stop.time_limit is None else time.perf_counter() + share * stop.time_limit
+    candidates = construct_paths(problem, streams[1], lns.construct, deadline=restarts_end, work=share * work)
     start_path = min(candidates, key=lambda p: surrogate_cost(problem, p))
     left = (1.0 - share) * work
     exact_note = ""

@@ -454,7 +454,9 @@ def plan_lns(
     work = stop.work if stop.work is not None else params.work
     streams = rng.spawn(2)
     # the constructor may spend a tenth of the work on more sweep variants
-    paths = construct_paths(problem, streams[0], params.construct, deadline=deadline, work=0.1 * work)
+    # under a time limit the restarts get their share of it too (a sweep of a large area can take seconds)
+    restarts_end = deadline if stop.time_limit is None else time.perf_counter() + 0.1 * stop.time_limit
+    paths = construct_paths(problem, streams[0], params.construct, deadline=restarts_end, work=0.1 * work)
     target = None
     if stop.target is not None:
         target = stop.target  # the surrogate equals the objective for turns (and weighted up to K2)
