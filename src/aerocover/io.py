@@ -187,6 +187,29 @@ def same_file(a: str | os.PathLike, b: str | os.PathLike) -> bool:
         return False
 
 
+def check_input_file(path: Path, what: str, folder_note: str = "") -> os.stat_result:
+    """The ``stat`` of an input to read, refused (:class:`InputError`) where it is missing, cannot be read,
+    is a directory or is not a regular file (a device or a pipe, which would be read without end).
+
+    ``what`` names what the file should be ("an instance file"), ``folder_note`` adds to the line for a directory.
+    """
+    import stat
+
+    from .errors import InputError
+
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except OSError as e:
+        raise InputError(f"{path}: cannot be read ({e.strerror or e.__class__.__name__})") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise InputError(f"{path}: is a directory, not {what}{folder_note}")
+    if not stat.S_ISREG(st.st_mode):
+        raise InputError(f"{path}: is not a regular file (a device or a pipe), not {what}")
+    return st
+
+
 def check_path(path: str | os.PathLike, flag: str = "--out") -> None:
     """Refuse (:class:`InputError`) a path the file system cannot hold: empty, a name over 255 bytes, over 4096 in all."""
     from .errors import InputError

@@ -328,19 +328,10 @@ def parse_instance(data: Any, name: str = "instance") -> Instance:
 
 def read_instance(path: str | os.PathLike) -> Instance:
     """Read an instance file; :class:`InputError` with the reason if it is not one."""
-    import stat
+    from .io import check_input_file
 
     path = Path(path)
-    try:
-        st = path.stat()
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except OSError as e:
-        raise InputError(f"{path}: cannot be read ({e.strerror or e.__class__.__name__})") from None
-    if stat.S_ISDIR(st.st_mode):
-        raise InputError(f"{path}: is a directory, not an instance file")
-    if not stat.S_ISREG(st.st_mode):
-        raise InputError(f"{path}: is not a regular file (a device or a pipe), not an instance file")
+    st = check_input_file(path, "an instance file")
     if st.st_size > MAX_INSTANCE_BYTES:
         raise InputError(f"{path}: {st.st_size / 1e6:.0f} MB is too large for a grid instance file (at most {MAX_INSTANCE_BYTES // 10**6} MB)")
     try:

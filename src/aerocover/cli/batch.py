@@ -17,8 +17,8 @@ from pathlib import Path
 from ..errors import InputError
 from ..options import HOLES, OUTPUTS
 from . import Interrupted, add_verbosity
-from .plan import (add_survey_arguments, add_terrain_arguments, ground_station_options, positive_int, survey_options,
-                   terrain_options)
+from .plan import (add_survey_arguments, add_terrain_arguments, check_limits, ground_station_options, positive_int,
+                   survey_options, terrain_options)
 
 #: Exit code of a batch that finished with some parcels failed.
 SOME_FAILED = 5
@@ -95,8 +95,7 @@ def run(args: argparse.Namespace) -> int:
 
     formats = parse_formats(args.format, args.camera)
     check_path(args.out, "--out")
-    if args.time_limit is not None and not args.time_limit > 0:
-        raise InputError("--time-limit must be positive seconds")
+    check_limits(args)
     if args.parcel_timeout is not None and not args.parcel_timeout > 0:
         raise InputError("--parcel-timeout must be positive seconds")
     args.exclude = []

@@ -278,6 +278,14 @@ def input_files(args: argparse.Namespace) -> list[str]:
     return [str(p) for p in (args.field, *args.exclude, getattr(args, "dem", None), getattr(args, "fleet", None)) if p]
 
 
+def check_limits(args: argparse.Namespace) -> None:
+    """Refuse a ``--time-limit`` or ``--work`` that is not a positive number (plan, batch and tour)."""
+    if args.time_limit is not None and not args.time_limit > 0:
+        raise InputError("--time-limit must be positive seconds")
+    if args.work is not None and not (args.work > 0 and math.isfinite(args.work)):
+        raise InputError("--work must be positive work-seconds")
+
+
 def with_progress(progress: "Progress | None", func, *args, **kwargs):
     """``func(*args, **kwargs)``, with the progress bar shown while it runs."""
     if progress is None:
@@ -313,10 +321,7 @@ def run(args: argparse.Namespace) -> int:
 
     formats = parse_formats(args.format, args.camera)
     show = args.progress == "always" or (args.progress == "auto" and sys.stderr.isatty() and not args.quiet)
-    if args.time_limit is not None and not args.time_limit > 0:
-        raise InputError("--time-limit must be positive seconds")
-    if args.work is not None and not (args.work > 0 and math.isfinite(args.work)):
-        raise InputError("--work must be positive work-seconds")
+    check_limits(args)
     progress = Progress(args.time_limit) if show else None
     terrain = terrain_options(args)
     # the field read, and the output folder checked, before any planning

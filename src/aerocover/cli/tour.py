@@ -14,14 +14,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
 from ..errors import InputError
 from ..options import HOLES, OUTPUTS
 from . import add_verbosity
-from .plan import add_survey_arguments, ground_station_options, positive_int, survey_options
+from .plan import add_survey_arguments, check_limits, ground_station_options, positive_int, survey_options
 
 DESCRIPTION = """Plan every parcel of a layer (any vector file GDAL reads) as sorties flown from one base:
 each sortie takes off at --base, surveys one parcel or several (transiting between them at altitude,
@@ -92,10 +91,7 @@ def run(args: argparse.Namespace) -> int:
 
     formats = parse_formats(args.format, args.camera)
     check_path(args.out, "--out")
-    if args.time_limit is not None and not args.time_limit > 0:
-        raise InputError("--time-limit must be positive seconds")
-    if args.work is not None and not (args.work > 0 and math.isfinite(args.work)):
-        raise InputError("--work must be positive work-seconds")
+    check_limits(args)
     if args.tour_time_limit is not None and not args.tour_time_limit > 0:
         raise InputError("--tour-time-limit must be positive seconds")
     base = parse_point(args.base, "the base")

@@ -197,6 +197,17 @@ def _parts(geom) -> list[Polygon]:
     return [g for g in getattr(geom, "geoms", [geom]) if isinstance(g, Polygon) and g.area > 0]
 
 
+def read_exclusions(paths: Iterable[str | os.PathLike], repair: bool = False) -> list:
+    """The ``--exclude`` files' polygons in lon/lat, checked as the field's boundary is."""
+    out = []
+    for path in paths:
+        r = read_polygons(path)
+        check_coordinates(r.geometry, str(path))
+        g, _ = check_valid(r.geometry, str(path), repair=repair)
+        out.append(g)
+    return out
+
+
 def read_field(
     path: str | os.PathLike,
     *,
@@ -237,12 +248,7 @@ def read_field(
     """
     raw = read_raw(path, format, layer=layer, feature=feature, where=where, crs=crs)
     where_ = str(path) if raw.feature is None else f"{path} (parcel {raw.feature})"
-    exclusions = []
-    for ex in exclude:
-        r = read_polygons(ex)
-        check_coordinates(r.geometry, str(ex))
-        g, _ = check_valid(r.geometry, str(ex), repair=repair)
-        exclusions.append(g)
+    exclusions = read_exclusions(exclude, repair=repair)
     return from_geometry(
         raw.geometry,
         name=raw.name,

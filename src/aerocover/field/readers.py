@@ -36,6 +36,7 @@ import shapely
 from shapely.geometry import MultiPolygon, Polygon
 
 from ..errors import InputError
+from ..io import check_input_file
 
 #: The names of the formats aerocover reports (``RawField.format``), by GDAL driver.
 DRIVER_FORMATS = {
@@ -206,20 +207,9 @@ def read_features(
 
 def check_file(path: Path) -> None:
     """Refuse what is not a file to read: missing, a folder (but a File Geodatabase's), a device or a pipe."""
-    try:
-        st = path.stat()
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except OSError as e:
-        raise InputError(f"{path}: cannot be read ({e.strerror or e.__class__.__name__})") from None
-    if path.is_dir():
-        if path.suffix.lower() != ".gdb":
-            raise InputError(f"{path}: is a directory, not a field boundary file (a File Geodatabase folder ends in .gdb)")
+    if path.suffix.lower() == ".gdb" and path.is_dir():
         return
-    import stat
-
-    if not stat.S_ISREG(st.st_mode):
-        raise InputError(f"{path}: is not a regular file (a device or a pipe), not a field boundary file")
+    check_input_file(path, "a field boundary file", " (a File Geodatabase folder ends in .gdb)")
 
 
 def _cleaned(lay: Layer) -> Layer:

@@ -51,7 +51,7 @@ from ..cost import CostModel, flight_time, make_flight, path_xy
 from ..errors import InputError
 from ..field import Field
 from ..field.gridding import AngleChoice, Coverage, FieldGrid, coverage
-from ..io import AtomicDir, OutputFolder, write_text_atomic, write_with_atomic
+from ..io import AtomicDir, OutputFolder, check_input_file, write_text_atomic, write_with_atomic
 from ..mission.model import TRIGGERS
 from ..mission.pipeline import (
     ENDURANCE_MIN,
@@ -187,6 +187,8 @@ def _spec_from(entry: Any, index: int, where: str) -> VehicleSpec:
 def read_fleet_file(path: str | os.PathLike) -> tuple[VehicleSpec, ...]:
     """Vehicles from a TOML (``[[vehicle]]`` tables) or JSON (``{"vehicles": [...]}``) fleet file."""
     path = Path(path)
+    if path.exists():  # a device or a pipe would be read without end
+        check_input_file(path, "a fleet file")
     try:
         raw = path.read_bytes()
     except FileNotFoundError:

@@ -200,8 +200,8 @@ class _CpSat:
         if self._thread is not None:
             self._thread.join()
 
-    def outcome(self) -> tuple[np.ndarray, str, float | None, float]:
-        """``(path, status name, bound, seconds)``; the bound in the objective's units (turns, or J with K2)."""
+    def outcome(self) -> tuple[np.ndarray, str, float | None]:
+        """``(path, status name, bound)``; the bound in the objective's units (turns, or J with K2)."""
         from ortools.sat.python import cp_model
 
         from .exact import INFEASIBLE_REASON, objective_bound, read_path
@@ -211,11 +211,11 @@ class _CpSat:
         code = self.code
         if code == cp_model.INFEASIBLE:
             raise NoPathError(INFEASIBLE_REASON, proven=True)
-        name, wall = self.solver.StatusName(code), self.solver.WallTime()
+        name = self.solver.StatusName(code)
         if code not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-            return self.hint, name, None, wall
+            return self.hint, name, None
         path = read_path(self.problem, self.cm, self.solver)
-        return path, name, objective_bound(self.problem, self.cm, self.solver), wall
+        return path, name, objective_bound(self.problem, self.cm, self.solver)
 
 
 def sweep_axis(problem: Problem, path: np.ndarray) -> int:
@@ -270,7 +270,7 @@ def plan_auto(
     exact_objective = problem.cost.objective in ("turns", "weighted")
     beside: _CpSat | None = None
 
-    def exact_result(cp: _CpSat, path: np.ndarray, code: str, bound, wall: float, extra: dict) -> Result:
+    def exact_result(cp: _CpSat, path: np.ndarray, code: str, bound, extra: dict) -> Result:
         if code == "OPTIMAL":
             what = "proved optimal" if exact_objective else "proved optimal for the flight-time surrogate"
         elif stop.target is not None and stop.reached(problem.objective(path)):
@@ -302,17 +302,17 @@ def plan_auto(
         else:
             cp.set_work(min(params.exact_share * left, params.exact_time))
             cp.run()
-            path, code, bound, wall = cp.outcome()
+            path, code, bound = cp.outcome()
             if code == "OPTIMAL" or (stop.target is not None and stop.reached(problem.objective(path))):
-                return exact_result(cp, path, code, bound, wall, {})
+                return exact_result(cp, path, code, bound, {})
             if surrogate_cost(problem, path) <= surrogate_cost(problem, start_path):
                 start_path = path
             left -= cp.work
             exact_note = f"CP-SAT not proven in {cp.work:.3g} of its deterministic time; "
     if beside is not None and beside.done():
-        path, code, bound, wall = beside.outcome()
+        path, code, bound = beside.outcome()
         if code == "OPTIMAL" or (stop.target is not None and stop.reached(problem.objective(path))):
-            return exact_result(beside, path, code, bound, wall, {})
+            return exact_result(beside, path, code, bound, {})
     target = None
     if stop.target is not None and problem.cost.objective != "time":
         target = stop.target - (problem.cost.k2 if problem.cost.objective == "weighted" else 0.0)
@@ -352,13 +352,13 @@ def plan_auto(
     status = "optimal" if stats["whole"] and exact_objective else "feasible"
     bound = None
     if beside is not None:
-        cp_path, code, bound, wall = beside.outcome()
+        cp_path, code, bound = beside.outcome()
         if not exact_objective:
             bound = None
         if (code == "OPTIMAL" or (stop.target is not None and stop.reached(problem.objective(cp_path)))
                 or surrogate_cost(problem, cp_path) < surrogate_cost(problem, path) - 1e-9):
             # LNS may have been stopped once CP-SAT proved: its counts are not part of the answer
-            return exact_result(beside, cp_path, code, bound, wall, {"beside": "lns"})
+            return exact_result(beside, cp_path, code, bound, {"beside": "lns"})
         if bound is not None and problem.objective(path) <= bound + 1e-6:
             status = "optimal"
         exact_note = "CP-SAT's core search beside; "

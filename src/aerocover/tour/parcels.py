@@ -24,9 +24,8 @@ import numpy as np
 import shapely
 
 from ..errors import InputError
-from ..field import Field, from_geometry, read_polygons, utm_for
+from ..field import Field, from_geometry, read_exclusions, utm_for
 from ..field.projection import UTMProjection
-from ..field.validate import check_coordinates, check_valid
 
 #: Farthest a waypoint may lie from the base by default, metres: visual line of sight for a small drone.
 MAX_RANGE_M = 500.0
@@ -80,17 +79,6 @@ def base_at(lonlat: tuple[float, float]) -> Base:
     if not -80.0 <= lat <= 84.0:
         raise InputError(f"the base {lon:.6f},{lat:.6f} lies outside the UTM zones (80 S to 84 N)")
     return Base((float(lon), float(lat)), utm_for(lon, lat))
-
-
-def read_exclusions(paths: Iterable[str | os.PathLike], repair: bool = False) -> list:
-    """The ``--exclude`` files' polygons in lon/lat, checked as :func:`aerocover.field.read_field` checks them."""
-    out = []
-    for path in paths:
-        r = read_polygons(path)
-        check_coordinates(r.geometry, str(path))
-        g, _ = check_valid(r.geometry, str(path), repair=repair)
-        out.append(g)
-    return out
 
 
 def in_zone(fld: Field, projection: UTMProjection, exclusions=()) -> Field:
