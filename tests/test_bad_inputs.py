@@ -61,7 +61,8 @@ CASES = [
     (["plan", F, "--holes", "sometimes"], 2, "invalid choice: 'sometimes'"),
     (["plan", F, "--exclude", "{d}/missing.geojson"], 2, "no such file"),
     (["plan", F, "--uav", "3.1968,43.38079", "--takeoff", "3.1968,43.38079"], 2, "drop --takeoff/--landing"),
-    (["plan", F, "--waypoints", "per-cell", "--altitude", "25", "--max-items", "40"], 2, "more than --max-items 40"),
+    (["plan", F, "--waypoints", "per-cell", "--altitude", "40", "--pattern", "lawnmower", "--max-items", "40"], 2,
+     "more than --max-items 40"),
     (["solve", "{d}/missing.json"], 2, "no such file"),
     (["solve", "{d}/garbage.geojson"], 2, "not JSON"),
     (["solve", "{d}/ragged.json"], 2, "grid row 1 has 1 characters"),
@@ -76,7 +77,7 @@ def test_bad_input(files, capsys, words, code, message):
     out = files / "out"
     words = [w.format(d=files) for w in words]
     if words[0] == "plan":  # the case's own options come last, and win
-        words = words[:2] + ["--out", str(out), "--planner", "construct", "--time-limit", "2"] + words[2:]
+        words = words[:2] + ["--out", str(out), "--planner", "construct", "--work", "0.5", "--grid-angle", "0"] + words[2:]
     assert main(words) == code
     captured = capsys.readouterr()
     assert message in captured.err
@@ -86,6 +87,6 @@ def test_bad_input(files, capsys, words, code, message):
 
 
 def test_out_that_is_a_file_is_refused(files, capsys):
-    assert main(["plan", F, "--out", str(files / "afile"), "--planner", "construct", "--time-limit", "2"]) == 2
+    assert main(["plan", F, "--out", str(files / "afile"), "--planner", "construct", "--work", "0.5"]) == 2
     assert "exists and is not a folder" in capsys.readouterr().err
     assert (files / "afile").read_text() == ""

@@ -225,7 +225,7 @@ def test_exclusion_files_take_every_polygon(tmp_path):
 def test_cli_picks_a_parcel_as_a_person_types_it(farm, tmp_path, capsys):
     path, _ = farm
     out = tmp_path / "m"
-    common = ["--out", str(out), "--planner", "construct", "--time-limit", "2", "--format", "summary", "--json"]
+    common = ["--out", str(out), "--planner", "construct", "--work", "0.5", "--format", "summary", "--json"]
     assert main(["plan", str(path), *common]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--feature N" in err and "Le Bois" in err
@@ -319,7 +319,9 @@ def test_unclosed_ring_repeated_vertices_and_spike_are_cleaned_and_said(tmp_path
     assert f.lonlat.equals(lonlat)  # the same region: only the collinear vertices remain
     assert len(f.lonlat.exterior.coords) == 7
     out = tmp_path / "m"
-    assert main(["plan", str(p), "--out", str(out), "--planner", "construct", "--time-limit", "2", "--format", "summary", "--json"]) == 0
+    # the notes said in the summary: the lawnmower over the cleaned field, no planner needed
+    assert main(["plan", str(p), "--out", str(out), "--pattern", "lawnmower", "--grid-angle", "0", "--format", "summary",
+                 "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert any("zero-area spike" in w for w in summary["warnings"])
     assert any("unclosed ring" in w for w in summary["warnings"])

@@ -43,8 +43,9 @@ def _check(plan):
 @pytest.mark.parametrize("path", FIELDS, ids=[p.stem for p in FIELDS])
 def test_every_shared_field(path, tmp_path):
     field = read_field(path)
+    # the pipeline end to end, the angle searched; the sweep constructor (the planners have a contract suite of their own)
     plan = plan_field(field, camera="phantom4rtk", altitude_m=_altitude_for(field), allow_high=True,
-                      planner=planner(), time_limit=1)
+                      planner="construct", work=0.5)
     _check(plan)
     assert 10 <= plan.grid.n <= 80
     write_outputs(plan, tmp_path, "plan,waypoints,geojson,summary")
@@ -66,7 +67,7 @@ def _spiky_field():
 def test_dead_end_spikes_fly_with_transit(tmp_path):
     field = _spiky_field()
     # every cell that overlaps the field: the spikes are lines of cells with dead-end tips
-    plan = plan_field(field, camera="phantom4rtk", altitude_m=60, grid_angle=90, planner=planner(), time_limit=5,
+    plan = plan_field(field, camera="phantom4rtk", altitude_m=60, grid_angle=90, planner=planner(), work=1.0,
                       cells="overlap")
     _check(plan)
     deg = plan.grid.grid.degree()
@@ -94,11 +95,10 @@ def test_dead_end_spikes_fly_with_transit(tmp_path):
 def test_photo_cells_see_the_spikes_from_the_block():
     # cells whose centres lie in the field: the block's photos (60 x 90 m) already see the 8 m spikes once
     field = _spiky_field()
-    plan = plan_field(field, camera="phantom4rtk", altitude_m=60, grid_angle=90, planner=planner(), time_limit=5,
+    plan = plan_field(field, camera="phantom4rtk", altitude_m=60, grid_angle=90, planner="construct", work=0.5,
                       min_views=1)
     _check(plan)
-    overlap = plan_field(field, camera="phantom4rtk", altitude_m=60, grid_angle=90, planner="construct",
-                         time_limit=2, cells="overlap")
+    overlap = plan_field(field, camera="phantom4rtk", altitude_m=60, grid_angle=90, pattern="lawnmower", cells="overlap")
     assert plan.grid.n < overlap.grid.n
     # a cell whose centre lies outside the field is there because the others' photos leave part of it unseen
     outside = np.flatnonzero(~shapely.contains_xy(field.utm, *plan.grid.centres_m.T))
@@ -108,7 +108,7 @@ def test_photo_cells_see_the_spikes_from_the_block():
         others = shapely.union_all(np.delete(photos, c))
         assert field.utm.difference(others).area > 1.0
     # five views asked for: the spikes' tips, 60 m out of the block, need photos beyond them
-    five = plan_field(field, camera="phantom4rtk", altitude_m=60, grid_angle=90, planner=planner(), time_limit=5)
+    five = plan_field(field, camera="phantom4rtk", altitude_m=60, grid_angle=90, planner="construct", work=0.5)
     _check(five)
     assert five.views.min >= 5 and five.grid.least_views >= 5 and five.grid.n > plan.grid.n
 
@@ -121,7 +121,7 @@ def test_field_in_two_parts():
     x0, y0 = proj.forward([lon0], [lat0])
     two = shapely.affinity.translate(shapely.MultiPolygon([a, b]), float(x0[0]), float(y0[0]))
     field = from_geometry(proj.to_lonlat(two), name="two parts")
-    plan = plan_field(field, camera="phantom4rtk", altitude_m=60, grid_angle=90, planner=planner(), time_limit=5)
+    plan = plan_field(field, camera="phantom4rtk", altitude_m=60, grid_angle=90, planner="construct", work=0.5)
     _check(plan)
     assert plan.route.extra["parts"] == 2
     assert "2 parts" in plan.route.transit_reason

@@ -35,7 +35,7 @@ TRUTH = field_truth(HOLES)
 def planned(tmp_path_factory):
     out = tmp_path_factory.mktemp("mission")
     # wavefront: deterministic whatever the machine's load, so every run checks the same mission (with detours)
-    plan = plan_field(HOLES, camera="phantom4rtk", altitude_m=ALTITUDE, planner="wavefront", time_limit=5,
+    plan = plan_field(HOLES, camera="phantom4rtk", altitude_m=ALTITUDE, planner="wavefront", work=1.0,
                       takeoff=TAKEOFF, landing=LANDING, speed=SPEED, waypoints="per-cell")
     write_outputs(plan, out, geofence=True)
     return plan, out
@@ -44,7 +44,7 @@ def planned(tmp_path_factory):
 @pytest.fixture(scope="module")
 def compacted(tmp_path_factory):
     out = tmp_path_factory.mktemp("compact")
-    plan = plan_field(HOLES, camera="phantom4rtk", altitude_m=ALTITUDE, planner="wavefront", time_limit=5,
+    plan = plan_field(HOLES, camera="phantom4rtk", altitude_m=ALTITUDE, planner="wavefront", work=1.0,
                       takeoff=TAKEOFF, landing=LANDING, speed=SPEED)
     write_outputs(plan, out, geofence=True)
     return plan, out
@@ -425,5 +425,5 @@ def test_max_items_refuses_with_one_line(tmp_path):
     from aerocover.errors import InputError
 
     with pytest.raises(InputError, match=r"mission items, more than --max-items 20 .*per-cell waypoints take two items"):
-        plan_field(HOLES, camera="phantom4rtk", altitude_m=80, planner="wavefront", takeoff=TAKEOFF,
+        plan_field(HOLES, camera="phantom4rtk", altitude_m=80, pattern="lawnmower", takeoff=TAKEOFF,
                    waypoints="per-cell", max_items=20)

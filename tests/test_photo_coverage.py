@@ -179,7 +179,7 @@ def test_lawnmower_photos_cover_the_field(path, angle, tmp_path):
     "path, options",
     [
         # the planner's route: diagonal runs, photos every sqrt(dx^2 + dy^2) along them
-        field(EE, dict(pattern="planner", planner="wavefront", time_limit=2, grid_angle=20.0), id="planner-diagonals"),
+        field(EE, dict(pattern="planner", planner="wavefront", work=1.0, grid_angle=20.0), id="planner-diagonals"),
         # holes overflown: legs cross them, photos still stay out
         field(EE, dict(holes="overfly", grid_angle=120.0, pattern="lawnmower"), id="overfly-ee"),
         field(SHARED_FIELDS / "es_cat_orchard_dun2023_99.geojson", dict(holes="overfly", grid_angle=65.0,

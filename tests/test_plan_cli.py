@@ -22,7 +22,7 @@ def _run(capsys, args):
 
 def test_readme_main_command(tmp_path, capsys):
     out_dir = tmp_path / "vineyard"
-    code, out, err = _run(capsys, ["plan", *README_ARGS, "--out", str(out_dir), "--planner", planner(), "--time-limit", "5"])
+    code, out, err = _run(capsys, ["plan", *README_ARGS, "--out", str(out_dir), "--planner", planner(), "--work", "1"])
     assert code == 0, err
     assert sorted(p.name for p in out_dir.iterdir()) == [
         ".aerocover.json", "map.png", "mission.geojson", "mission.kml", "mission.plan", "mission.waypoints", "summary.json", "waypoints.csv"]
@@ -36,7 +36,7 @@ def test_readme_main_command(tmp_path, capsys):
 
 def test_json_summary_and_formats(tmp_path, capsys):
     code, out, err = _run(capsys, ["plan", str(EXAMPLE), "--out", str(tmp_path / "o"), "--planner", planner(),
-                                   "--time-limit", "5", "--format", "plan,summary", "--json", "--grid-angle", "57",
+                                   "--work", "1", "--format", "plan,summary", "--json", "--grid-angle", "57",
                                    "--trigger", "digicam"])
     assert code == 0, err
     s = json.loads(out)
@@ -91,7 +91,7 @@ BAD = [
 def test_bad_input_exit_2_nothing_written(bad_files, capsys, args, message):
     args = [a if "/" in a or a.startswith("-") or not a.endswith(".geojson") else str(bad_files / a) for a in args]
     out_dir = bad_files / "out"
-    code, out, err = _run(capsys, ["plan", *args, "--out", str(out_dir), "--time-limit", "2"])
+    code, out, err = _run(capsys, ["plan", *args, "--out", str(out_dir), "--work", "0.5"])
     assert code == 2
     assert message in err
     assert err.count("\n") == 1 and err.startswith("aerocover: error: ")
@@ -108,7 +108,7 @@ def test_interrupted_run_leaves_no_file(tmp_path, capsys, monkeypatch):
 
     monkeypatch.setattr(mapfig, "save_map", interrupted)
     out_dir = tmp_path / "out"
-    code, _, err = _run(capsys, ["plan", str(EXAMPLE), "--out", str(out_dir), "--planner", planner(), "--time-limit", "5"])
+    code, _, err = _run(capsys, ["plan", str(EXAMPLE), "--out", str(out_dir), "--planner", planner(), "--work", "1"])
     assert code == 130 and "nothing was written" in err
     assert not out_dir.exists() or not any(out_dir.iterdir())
     assert [p.name for p in tmp_path.iterdir()] in ([], ["out"])
@@ -159,7 +159,7 @@ def test_progress_bar_is_redrawn_by_its_timer_thread():
 def test_same_seed_same_mission(tmp_path, capsys):
     a, b = tmp_path / "a", tmp_path / "b"
     for d in (a, b):
-        code, _, err = _run(capsys, ["plan", *README_ARGS, "--out", str(d), "--planner", "wavefront", "--time-limit", "5",
+        code, _, err = _run(capsys, ["plan", *README_ARGS, "--out", str(d), "--planner", "wavefront", "--work", "1",
                                      "--format", "plan,waypoints", "--seed", "7"])
         assert code == 0, err
     assert (a / "mission.plan").read_bytes() == (b / "mission.plan").read_bytes()
@@ -183,7 +183,7 @@ def test_exclude_zone_and_kml_field(tmp_path, capsys):
     )
     out_dir = tmp_path / "out"
     code, out, err = _run(capsys, ["plan", str(tmp_path / "field.kml"), "--exclude", str(tmp_path / "zone.wkt"),
-                                   "--out", str(out_dir), "--planner", planner(), "--time-limit", "5", "--json",
+                                   "--out", str(out_dir), "--planner", planner(), "--work", "1", "--json",
                                    "--format", "geojson,summary"])
     assert code == 0, err
     s = json.loads(out)
@@ -208,7 +208,7 @@ def test_real_process_exit_code(tmp_path):
 def test_a_field_smaller_than_one_photo_is_planned(tmp_path, capsys):
     # the 0.78 ha vineyard from 100 m: a photo covers 100 x 150 m
     code, out, err = _run(capsys, ["plan", str(EXAMPLE), "--altitude", "100", "--out", str(tmp_path / "m"),
-                                   "--planner", "construct", "--time-limit", "2", "--json", "--format", "summary"])
+                                   "--planner", "construct", "--work", "0.5", "--json", "--format", "summary"])
     assert code == 0, err
     s = json.loads(out)
     # five photos must see every point: a few more than the one that would cover it

@@ -11,7 +11,8 @@ from aerocover.grid import move_codes
 from fieldplan_support import DATA, EXAMPLE
 
 FIELD = str(DATA / "fr_vineyard_rpg2022_346.geojson")
-FAST = ["--planner", "construct", "--time-limit", "2", "--format", "summary", "--json", "-q"]
+# the options' effects are what is tested: a small grid (80 m), the constructor ended by its work
+FAST = ["--altitude", "80", "--planner", "construct", "--work", "0.5", "--format", "summary", "--json", "-q"]
 
 
 def _summary(capsys, tmp_path, *words, field=FIELD):
@@ -37,16 +38,16 @@ def test_flight_model_by_name(capsys, tmp_path):
 def test_connectivity_4_makes_no_diagonal_move(tmp_path):
     from aerocover.mission import plan_field
 
-    plan = plan_field(EXAMPLE, planner="construct", time_limit=2, connectivity=4, pattern="planner")
+    plan = plan_field(EXAMPLE, planner="construct", work=0.5, connectivity=4, pattern="planner")
     rc = plan.grid.grid.cell_rc[plan.route.segments[0].cells]
     assert plan.summary()["grid"]["connectivity"] == 4
     assert (move_codes(rc) % 2 == 0).all()  # codes 0, 2, 4, 6: east, north, west, south
 
 
 def test_given_grid_angle_and_cells_rule(capsys, tmp_path):
-    s = _summary(capsys, tmp_path, "--grid-angle", "-30")
+    s = _summary(capsys, tmp_path, "--grid-angle", "-30", "--pattern", "lawnmower")
     assert s["grid"]["angle_deg"] == pytest.approx(150.0) and s["grid"]["angle_mode"] == "given"
-    overlap = _summary(capsys, tmp_path, "--grid-angle", "150", "--cells", "overlap")
+    overlap = _summary(capsys, tmp_path, "--grid-angle", "150", "--cells", "overlap", "--pattern", "lawnmower")
     assert overlap["grid"]["cells"] > s["grid"]["cells"]
 
 

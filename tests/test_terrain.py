@@ -37,7 +37,7 @@ CX, CY = FIELD.utm.centroid.x, FIELD.utm.centroid.y
 H, TOL = 60.0, 5.0
 #: Metres the analytic ground and the DEM's bilinear reading of its pixels may differ by (2 m pixels, smooth shapes).
 DEM_EPS = 0.1
-FAST = ["--pattern", "lawnmower", "--time-limit", "2", "-q"]
+FAST = ["--pattern", "lawnmower", "--work", "0.5", "-q"]
 #: The angle the search picks for the vineyard on flat ground; the tests that are not about the search give it.
 ANGLE = ["--grid-angle", "148"]
 FILES = ["--format", "plan,waypoints,summary"]
@@ -261,7 +261,7 @@ def _items(plan):
 @pytest.mark.parametrize("style", ["compact", "per-cell"])
 def test_a_flat_dem_flies_the_mission_planned_without_one(tmp_path, style):
     dem = write_dem(tmp_path / "flat.tif", flat)
-    kw = dict(altitude_m=H, planner="wavefront", time_limit=2, waypoints=style, takeoff=(3.19680, 43.38079))
+    kw = dict(altitude_m=H, planner="wavefront", work=1.0, waypoints=style, takeoff=(3.19680, 43.38079))
     without = plan_field(EXAMPLE, **kw)
     with_dem = plan_field(EXAMPLE, dem=dem, **kw)
     assert with_dem.grid.angle_deg == without.grid.angle_deg

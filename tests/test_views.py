@@ -168,7 +168,7 @@ def _metres_field(geom, name: str):
 @pytest.mark.parametrize("k", [3, 5, 9])
 def test_min_views_on_a_thin_strip(k):
     strip = _metres_field(box(0, 0, 400, 12), "strip")  # 12 m wide: far thinner than a line spacing at 60 m
-    plan = plan_field(strip, altitude_m=60, grid_angle=90, planner="construct", time_limit=2, min_views=k)
+    plan = plan_field(strip, altitude_m=60, grid_angle=90, pattern="lawnmower", min_views=k)
     assert plan.views.min >= k and plan.grid.least_views >= k
     assert plan.summary()["views"]["min_views"] == k
     outside = ~shapely.contains_xy(strip.utm, *plan.grid.centres_m.T)
@@ -178,7 +178,8 @@ def test_min_views_on_a_thin_strip(k):
 
 def test_min_views_beside_a_hole_and_a_no_fly_zone(tmp_path):
     field = _metres_field(box(0, 0, 240, 160).difference(box(90, 50, 150, 110)), "holed")
-    plan = plan_field(field, altitude_m=60, planner="construct", time_limit=2, grid_angle=0)
+    # the views of the photos a mission takes: the lawnmower's (every cell once), no planner needed
+    plan = plan_field(field, altitude_m=60, pattern="lawnmower", grid_angle=0)
     assert plan.views.min >= 5
     in_hole = shapely.contains_xy(field.holes[0], *plan.grid.centres_m.T)
     assert not in_hole.any()  # the ground around the hole is seen from around it
@@ -192,7 +193,7 @@ def test_min_views_beside_a_hole_and_a_no_fly_zone(tmp_path):
     src = tmp_path / "holed.geojson"
     src.write_text(json.dumps({"type": "Feature", "properties": {}, "geometry": shapely.geometry.mapping(field.lonlat)}))
     fenced = read_field(src, exclude=[zone])
-    short = plan_field(fenced, altitude_m=60, planner="construct", time_limit=2, grid_angle=0)
+    short = plan_field(fenced, altitude_m=60, pattern="lawnmower", grid_angle=0)
     assert not shapely.intersects_xy(fenced.no_fly[0], *short.grid.centres_m.T).any()
     assert short.grid.short_m2 > 0 and short.views.min < 5
     warned = [w for w in short.warnings if "seen by fewer than 5 photos" in w]
@@ -210,7 +211,7 @@ def _origin():
 
 def test_the_heading_held_or_left_to_the_autopilot(tmp_path, capsys):
     words = ["plan", str(EXAMPLE), "--takeoff", "3.19680,43.38079", "--grid-angle", "30", "--planner", "construct",
-             "--time-limit", "2", "--format", "waypoints,summary", "--json"]
+             "--work", "0.5", "--format", "waypoints,summary", "--json"]
     assert main([*words, "--out", str(tmp_path / "grid")]) == 0
     grid = json.loads(capsys.readouterr().out)
     assert main([*words, "--out", str(tmp_path / "track"), "--heading", "track"]) == 0

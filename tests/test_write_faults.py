@@ -14,7 +14,7 @@ from aerocover.cli import main
 
 from fieldplan_support import EXAMPLE
 
-PLAN = ["plan", str(EXAMPLE), "--planner", "construct", "--time-limit", "1", "--pattern", "lawnmower", "-q"]
+PLAN = ["plan", str(EXAMPLE), "--pattern", "lawnmower", "--grid-angle", "0", "-q"]
 
 
 def _leftovers(folder):
