@@ -339,7 +339,7 @@ def test_summary(planned):
     assert s["field"]["holes"] == 3 and s["field"]["area_ha"] == pytest.approx(1.963, abs=0.001)
     assert s["path"]["flight_time_s"] == pytest.approx(plan.route.cost.flight_time_s)
     assert s["mission"]["flight_time_s"] >= s["path"]["flight_time_s"] - 1e-6
-    assert s["planner"]["seed"] == 0 and s["runtime_s"] > 0
+    assert s["planner"]["seed"] == 0 and s["timing"]["runtime_s"] > 0
     assert set(s["path"]["turns_by_angle"]) >= {"45", "90", "135"}
 
 
