@@ -24,7 +24,7 @@ def write(tmp_path, data, name="fleet.json"):
 
 def test_fleet_instance_gives_one_path_per_vehicle(tmp_path, capsys):
     path = write(tmp_path, VINEYARD)
-    assert main(["solve", path, "--planner", "exact", "--seed", "2", "--json"]) == 0
+    assert main(["solve", path, "--planner", "construct", "--seed", "2", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["instance"] == "vineyard-field" and out["objective"] == "time"
     vehicles = out["vehicles"]
@@ -49,7 +49,7 @@ def test_fleet_instance_gives_one_path_per_vehicle(tmp_path, capsys):
 
 def test_fleet_summary_and_plot(tmp_path, capsys):
     png = tmp_path / "fleet.png"
-    assert main(["solve", write(tmp_path, VINEYARD), "--planner", "exact", "--plot", str(png)]) == 0
+    assert main(["solve", write(tmp_path, VINEYARD), "--planner", "construct", "--plot", str(png)]) == 0
     text = capsys.readouterr().out
     assert "makespan" in text and "uav3" in text and "split:" in text
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
