@@ -7,7 +7,7 @@ import shapely
 from aerocover.cost import CostModel, evaluate
 from aerocover.errors import InvalidPathError
 from aerocover.grid import Grid
-from aerocover.mission.route import Segment, check_walk, greedy_walk, peel, plan_route, splice_spurs
+from aerocover.mission.route import END_CANDIDATES, Segment, check_walk, greedy_walk, peel, plan_route, splice_spurs
 from aerocover.planners import Stop
 from aerocover.problem import Problem, check_path
 
@@ -161,7 +161,7 @@ def test_long_spurs_do_not_recurse():
 
 
 def test_one_far_dead_end_becomes_the_end():
-    n = 600
+    n = END_CANDIDATES + 100  # the tip lies beyond the end cells tried nearest the landing point first
     g = Grid.from_strings(["#...#"] * 3 + ["#.###"] * n)
     so, eo = _orders(g, (1, 2), (0, 2))
     r = plan_route(g, so, eo, COST, planner="exact", stop=STOP)
