@@ -16,7 +16,8 @@ FIELD = DATA / "fr_vineyard_rpg2022_346.geojson"  # 120 cells: auto runs CP-SAT 
 @pytest.mark.parametrize("signum, code, word", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")])
 def test_signal_mid_search_stops_cleanly(tmp_path, signum, code, word):
     out = tmp_path / "m"
-    cmd = [sys.executable, "-m", "aerocover", "plan", str(FIELD), "--out", str(out), "--time-limit", "120",
+    # a given grid angle: the planning, not the angle search, is under way within the first seconds
+    cmd = [sys.executable, "-m", "aerocover", "plan", str(FIELD), "--out", str(out), "--grid-angle", "0", "--time-limit", "120",
            "--progress", "always"]
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.PIPE, env={**os.environ, "PYTHONUNBUFFERED": "1"})
     seen = b""
