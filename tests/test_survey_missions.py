@@ -19,8 +19,8 @@ from aerocover.mission.pipeline import flown_waypoints, no_fly_zones
 
 from fieldplan_support import EXAMPLE, camera_replay
 
-# the sweep constructor on a given angle at 60 m: the route the pipeline chooses is tested, not the planner's
-FAST = dict(camera="phantom4rtk", altitude_m=60, planner="construct", work=0.5, grid_angle=0.0)
+# the sweep constructor on a given angle at 80 m: the route the pipeline chooses is tested, not the planner's
+FAST = dict(camera="phantom4rtk", altitude_m=80, planner="construct", work=0.5, grid_angle=0.0)
 
 
 def _field_from_metres(metres, lon0=4.6, lat0=44.1, name="field"):
@@ -157,8 +157,9 @@ def test_endurance_cuts_sorties_that_photograph_every_cell_once(tmp_path, capsys
 
 def test_max_items_refused_or_split(tmp_path, capsys):
     out = tmp_path / "m"
+    # the items of the lawnmower's per-cell mission (what is counted and cut does not depend on the route)
     args = ["plan", str(EXAMPLE), "--altitude", "35", "--grid-angle", "0", "--waypoints", "per-cell", "--max-items", "60",
-            "--planner", "construct", "--work", "0.5", "--out", str(out), "-q"]
+            "--pattern", "lawnmower", "--out", str(out), "-q"]
     assert main(args) == 2
     err = capsys.readouterr().err
     assert "more than --max-items 60" in err and err.count("\n") == 1 and not out.exists()
