@@ -86,15 +86,25 @@ def _intervals(n: int, half: float, lo: float, hi: float) -> tuple[np.ndarray, n
     return breaks, first, last
 
 
-def _box_sums(prefix: np.ndarray, r0, r1, c0, c1) -> np.ndarray:
-    """Sums over the boxes rows r0..r1, columns c0..c1 (inclusive; empty where r0 > r1 or c0 > c1)."""
-    r0, r1, c0, c1 = (np.asarray(x) for x in (r0, r1, c0, c1))
-    empty = (r1 < r0) | (c1 < c0)
-    r1, c1 = r1 + 1, c1 + 1
-    r0, r1, c0, c1 = (np.clip(x, 0, m) for x, m in ((r0, prefix.shape[0] - 1), (r1, prefix.shape[0] - 1),
-                                                     (c0, prefix.shape[1] - 1), (c1, prefix.shape[1] - 1)))
-    out = prefix[r1, c1] - prefix[r0, c1] - prefix[r1, c0] + prefix[r0, c0]
-    return np.where(empty, 0, out)
+class _Boxes:
+    """Boxes of a (rows, cols) array, rows r0..r1 and columns c0..c1 (inclusive; empty where r0 > r1 or
+    c0 > c1), whose sums :meth:`sums` reads off a summed-area table (:func:`_prefix`): the corners' flat
+    indices are worked out once, since :func:`complete` sums the same boxes every round."""
+
+    def __init__(self, shape: tuple[int, int], r0, r1, c0, c1):
+        r0, r1, c0, c1 = (np.asarray(x, dtype=np.int64) for x in (r0, r1, c0, c1))
+        self.empty = (r1 < r0) | (c1 < c0)
+        rows, cols = shape[0] + 1, shape[1] + 1
+        r0, r1 = np.clip(r0, 0, rows - 1), np.clip(r1 + 1, 0, rows - 1)
+        c0, c1 = np.clip(c0, 0, cols - 1), np.clip(c1 + 1, 0, cols - 1)
+        self.corners = (r1 * cols + c1, r0 * cols + c1, r1 * cols + c0, r0 * cols + c0)
+
+    def sums(self, prefix: np.ndarray) -> np.ndarray:
+        p = prefix.ravel()
+        a, b, c, d = self.corners
+        out = p[a] - p[b] - p[c] + p[d]
+        out[self.empty] = 0.0
+        return out
 
 
 def _prefix(a: np.ndarray) -> np.ndarray:
@@ -129,10 +139,8 @@ def complete(field, cols_s: np.ndarray, rows_t: np.ndarray, chosen: np.ndarray, 
     ub, c_first, c_last = _intervals(w, a, (x0 - s0) / dx, (x1 - s0) / dx)
     vb, r_first, r_last = _intervals(h, b, (t0 - y1) / dy, (t0 - y0) / dy)
     # elementary rectangles: which of them hold some of the field
-    U0, V0 = np.meshgrid(ub[:-1], vb[:-1])
-    U1, V1 = np.meshgrid(ub[1:], vb[1:])
     need, inner = _classify(field, ub, vb, s0, t0, dx, dy)
-    area = (U1 - U0) * dx * (V1 - V0) * dy
+    area = (np.diff(ub) * dx)[None, :] * np.diff(vb)[:, None] * dy
     # the weight of each rectangle in a cell's score: its area, half of it at the field's edge
     part = np.where(inner, area, np.where(need, 0.5 * area, 0.0))
     # the cells whose footprints hold each interval, and the intervals each cell's footprint holds
@@ -140,20 +148,19 @@ def complete(field, cols_s: np.ndarray, rows_t: np.ndarray, chosen: np.ndarray, 
     i_hi = np.searchsorted(c_first, np.arange(w), side="right") - 1
     j_lo = np.searchsorted(r_last, np.arange(h), side="left")
     j_hi = np.searchsorted(r_first, np.arange(h), side="right") - 1
-    R0, C0 = np.meshgrid(r_first, c_first, indexing="ij")
-    R1, C1 = np.meshgrid(r_last, c_last, indexing="ij")
-    JL, IL = np.meshgrid(j_lo, i_lo, indexing="ij")
-    JH, IH = np.meshgrid(j_hi, i_hi, indexing="ij")
+    # the cells that see each elementary rectangle, and the elementary rectangles each cell's footprint holds
+    views_of = _Boxes((h, w), r_first[:, None], r_last[:, None], c_first[None, :], c_last[None, :])
+    gain_of = _Boxes(part.shape, j_lo[:, None], j_hi[:, None], i_lo[None, :], i_hi[None, :])
     chosen = chosen.copy()
     start = int(chosen.sum())
     order_added: list[tuple[int, int]] = []
     allowed = allowed & ~chosen
     while True:
-        seen = _box_sums(_prefix(chosen.astype(np.float64)), R0, R1, C0, C1)
+        seen = views_of.sums(_prefix(chosen.astype(np.float64)))
         short = need & (seen < views)
         if not short.any() or not allowed.any():
             break
-        gain = _box_sums(_prefix(np.where(short, part, 0.0)), JL, JH, IL, IH)
+        gain = gain_of.sums(_prefix(np.where(short, part, 0.0)))
         cost, beside = _costs(chosen)
         useful = allowed & (gain > SLIVER_M2)
         if (useful & beside).any():  # the grid grows from its edge: a lone cell only where none beside it helps
@@ -176,7 +183,7 @@ def complete(field, cols_s: np.ndarray, rows_t: np.ndarray, chosen: np.ndarray, 
             chosen[r, c] = True
             allowed[r, c] = False
             order_added.append((r, c))
-    seen = _box_sums(_prefix(chosen.astype(np.float64)), R0, R1, C0, C1)
+    seen = views_of.sums(_prefix(chosen.astype(np.float64)))
     # a cell added early may no longer be needed once later ones came: the last added are kept first
     for r, c in reversed(order_added):
         box = (slice(j_lo[r], j_hi[r] + 1), slice(i_lo[c], i_hi[c] + 1))
@@ -187,7 +194,8 @@ def complete(field, cols_s: np.ndarray, rows_t: np.ndarray, chosen: np.ndarray, 
     short = need & (seen < views)
     short_m2, where = 0.0, None
     if short.any():
-        boxes = shapely.box(s0 + dx * U0[short], t0 - dy * V1[short], s0 + dx * U1[short], t0 - dy * V0[short])
+        jj, ii = np.nonzero(short)
+        boxes = shapely.box(s0 + dx * ub[ii], t0 - dy * vb[jj + 1], s0 + dx * ub[ii + 1], t0 - dy * vb[jj])
         pieces = shapely.intersection(boxes, field)
         areas = shapely.area(pieces)
         short_m2 = float(areas.sum())
@@ -238,11 +246,10 @@ def _classify(field, ub: np.ndarray, vb: np.ndarray, s0: float, t0: float, dx: f
     need = centre_in & ~edge
     inner = need.copy()
     if edge.any():
-        U0, V0 = np.meshgrid(ub[:-1], vb[:-1])
-        U1, V1 = np.meshgrid(ub[1:], vb[1:])
+        jj, ii = np.nonzero(edge)
         e = SLIVER_EDGE_M
-        x0, y0 = s0 + dx * U0[edge], t0 - dy * V1[edge]
-        x1, y1 = s0 + dx * U1[edge], t0 - dy * V0[edge]
+        x0, y0 = s0 + dx * ub[ii], t0 - dy * vb[jj + 1]
+        x1, y1 = s0 + dx * ub[ii + 1], t0 - dy * vb[jj]
         wide = (x1 - x0 > 2 * e) & (y1 - y0 > 2 * e)
         # a rectangle needs views where its interior meets the field's: shrunk by a sliver, it still meets it
         need[edge] = wide & shapely.intersects(field, shapely.box(x0 + e, y0 + e, x1 - e, y1 - e))
