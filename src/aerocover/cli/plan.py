@@ -286,6 +286,15 @@ def check_limits(args: argparse.Namespace) -> None:
         raise InputError("--work must be positive work-seconds")
 
 
+def preload_map() -> None:
+    """Start importing matplotlib in a thread, so that the map is drawn without waiting for it at the end."""
+    import threading
+
+    from ..mission.mapfig import preload
+
+    threading.Thread(target=preload, name="aerocover-import-matplotlib", daemon=True).start()
+
+
 def with_progress(progress: "Progress | None", func, *args, **kwargs):
     """``func(*args, **kwargs)``, with the progress bar shown while it runs."""
     if progress is None:
@@ -334,6 +343,8 @@ def run(args: argparse.Namespace) -> int:
                             layer=args.layer, feature=args.feature, where=args.where, crs=args.crs)
     with FolderLock(args.out):  # one run at a time writes to a folder
         OutputFolder(args.out, field_identity(args.field), overwrite=args.overwrite, inputs=args.inputs).check(names)
+        if "png" in formats:
+            preload_map()
         if fleet:
             return run_fleet_plan(args, formats, progress, terrain)
         kwargs = survey_options(args, progress)

@@ -23,6 +23,15 @@ if TYPE_CHECKING:
     from .pipeline import FieldPlan
 
 
+
+def preload() -> None:
+    """Import the parts of matplotlib the map is drawn with (half a second or more), for a thread to do
+    while the route is planned: the planners' solvers leave the interpreter free most of that time."""
+    import matplotlib.backends.backend_agg  # noqa: F401
+    import matplotlib.collections  # noqa: F401
+    import matplotlib.figure  # noqa: F401
+    import matplotlib.patches  # noqa: F401
+
 def _nice(length: float) -> float:
     """A round length near a fifth of ``length`` for the scale bar."""
     target = length / 5
