@@ -17,9 +17,9 @@ demo: $(BIN)/aerocover
 	    --takeoff 3.19680,43.38079 --landing 3.19636,43.38180 \
 	    --camera phantom4rtk --altitude 60 --out out/vineyard
 
-## test: run the test suite
+## test: run the test suite, on as many processes as the machine has cores
 test: $(BIN)/aerocover
-	$(BIN)/python -m pytest -q --durations=15
+	$(BIN)/python -m pytest -q -n auto --dist worksteal --durations=15
 
 ## bench: the planner benchmark over the shared instances (long; writes docs/benchmarks.md)
 bench: $(BIN)/aerocover
