@@ -4,7 +4,8 @@ A problem is a :class:`~aerocover.grid.Grid`, a take-off cell, a landing
 cell and a :class:`~aerocover.cost.CostModel`. A coverage path visits every
 cell exactly once, starts at ``start``, ends at ``end`` and moves only
 between neighbours; :func:`check_path` is the one place that says whether a
-path does.
+path does, and :func:`~aerocover.feasibility.diagnose` (re-exported here)
+gives a reason none can exist.
 
 Instance files are the JSON format of the shared grid benchmarks::
 
@@ -31,7 +32,8 @@ import numpy as np
 
 from .cost import CostBreakdown, CostModel, evaluate
 from .errors import InputError, InvalidPathError
-from .grid import Grid, components
+from .feasibility import CUT_CHECK_WORK, diagnose  # re-exported: callers import them from here
+from .grid import Grid
 
 
 @dataclass(frozen=True, eq=False)
@@ -106,7 +108,7 @@ def _cell_of(grid: Grid, rc: Any, what: str) -> int:
 
 
 # ----------------------------------------------------------------------------
-# validation and feasibility
+# validation (whether a path can exist at all: :mod:`aerocover.feasibility`)
 
 
 def check_path(problem: Problem, path: Sequence[int] | np.ndarray) -> np.ndarray:
@@ -139,59 +141,6 @@ def check_path(problem: Problem, path: Sequence[int] | np.ndarray) -> np.ndarray
             a, b = problem.grid.cell_rc[p[k]].tolist(), problem.grid.cell_rc[p[k + 1]].tolist()
             raise InvalidPathError(f"move {k} jumps from {a} to {b}, which are not neighbours")
     return p
-
-
-def diagnose(problem: Problem) -> str | None:
-    """A reason no coverage path can exist, or ``None`` if none is evident.
-
-    Checks the necessary conditions that are cheap to test: take-off and
-    landing distinct, one connected area, no dead-end cell (one neighbour)
-    other than the two ends, on 4-connected grids the chessboard parity, and
-    the cut cells (:func:`aerocover.fleet.feasible.cut_obstruction`: a
-    path crosses a cell that splits the area only once, so such a cell must
-    separate the take-off from the landing and nothing else). ``None`` does
-    not prove that a path exists.
-    """
-    grid = problem.grid
-    n = grid.n
-    rc = lambda c: grid.cell_rc[c].tolist()  # noqa: E731
-    if n == 1:
-        return None
-    if problem.start == problem.end:
-        return f"take-off and landing are the same cell {rc(problem.start)}; a path through every cell once cannot return to it"
-    label = components(grid)
-    k = int(label.max()) + 1
-    if k > 1:
-        return f"the area is in {k} disconnected parts (cells {rc(int(np.argmax(label == 1)))} and {rc(0)} are not joined)"
-    deg = grid.degree()
-    ends = {problem.start, problem.end}
-    dead = [c for c in np.flatnonzero(deg <= 1).tolist() if c not in ends]
-    if dead:
-        cells = ", ".join(str(rc(c)) for c in dead[:3]) + (" ..." if len(dead) > 3 else "")
-        return f"{len(dead)} dead-end cell(s) with a single neighbour, {cells}, can only be the first or last cell of a path"
-    if grid.connectivity == 4:
-        colour = grid.cell_rc.sum(axis=1) % 2
-        black = int(colour.sum())
-        white = n - black
-        cs, ce = int(colour[problem.start]), int(colour[problem.end])
-        if abs(black - white) > 1:
-            return f"4-connected parity: the chessboard colours have {white} and {black} cells; a path alternates colours, so they may differ by one at most"
-        if black == white and cs == ce:
-            return "4-connected parity: with equal colour counts the take-off and landing cells must have different chessboard colours"
-        if black != white:
-            major = 1 if black > white else 0
-            if cs != major or ce != major:
-                return "4-connected parity: with an odd cell count both take-off and landing must lie on the majority chessboard colour"
-    from .fleet.feasible import articulation_cells, cut_obstruction  # here: fleet imports this module
-
-    cuts = articulation_cells(grid)
-    if len(cuts) * n <= CUT_CHECK_WORK:  # one labelling of the area per cut cell
-        return cut_obstruction(problem, cuts)[0]
-    return None
-
-
-#: Cut cells times cells above which :func:`diagnose` skips the cut-cell test.
-CUT_CHECK_WORK = 50_000_000
 
 
 # ----------------------------------------------------------------------------

@@ -11,8 +11,7 @@ The pipeline: :mod:`.model` (the fleet problem and its checks),
 :mod:`.report` and :mod:`.plot` (summaries and the picture).
 """
 
-#: The module of each public name, imported on first use: :func:`aerocover.problem.diagnose` uses
-#: :mod:`.feasible` on every plan, and the split (SciPy's graphs) is wanted only by a fleet.
+#: The module of each public name, imported on first use: the split (SciPy's graphs) is wanted only by a fleet.
 _LAZY = {
     **dict.fromkeys(("FleetProblem", "Vehicle", "fleet_from_instance", "make_fleet"), "model"),
     **dict.fromkeys(("FleetParams", "FleetResult", "VehiclePlan", "plan_fleet", "sorties_needed"), "plan"),

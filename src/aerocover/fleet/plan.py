@@ -5,8 +5,8 @@
 1. **split** the area: :func:`~aerocover.fleet.split.balanced_splits` gives
    a few candidate splits (``FleetParams.candidates``), each taken through
    steps 2 and 3;
-2. **repair by diagnosis**: where :func:`aerocover.problem.diagnose` or the
-   cut-cell test of :mod:`.feasible` finds a reason a part has no coverage
+2. **repair by diagnosis**: where :func:`aerocover.feasibility.diagnose`, which
+   ends with the cut-cell test, finds a reason a part has no coverage
    path (a dead-end cell, a 4-connected parity conflict, a lobe beyond a
    one-cell neck), move border cells in or out of that part, always the
    move that removes the most of the defect, until no part has one; then
@@ -46,8 +46,8 @@ from ..errors import InputError, NoPathError
 from ..grid import components
 from ..planners import Result, Stop, solve
 from ..planners.base import make_rng
-from ..problem import Problem, diagnose
-from .feasible import cut_obstruction
+from ..feasibility import cut_obstruction, diagnose
+from ..problem import Problem
 from .model import FleetProblem, Vehicle
 from .split import (
     SplitParams,
@@ -267,7 +267,7 @@ class _Planner:
 
 
 def why_no_path(problem: Problem) -> str | None:
-    """:func:`~aerocover.problem.diagnose`, which ends with the cut-cell test of :mod:`.feasible`."""
+    """:func:`~aerocover.feasibility.diagnose`, which ends with the cut-cell test."""
     return diagnose(problem)
 
 
