@@ -21,6 +21,7 @@ from ..errors import InputError
 from ..options import (CELL_RULES, ENDURANCE_MIN, FLIGHT_MODEL_NAMES, FRAMES, HEADINGS, HOLES, MAX_CELLS, MAX_ITEMS,
                        MIN_VIEWS, OUTPUTS, PATTERNS, STYLES, TOLERANCE_M, TRIGGERS)
 from . import add_verbosity
+from .options import survey_options
 from .plan_fleet import add_fleet_arguments, run_fleet_plan, wants_fleet
 
 DESCRIPTION = """From a field boundary to the mission files a ground station flies:
@@ -218,41 +219,6 @@ class Progress:
     def _loop(self) -> None:
         while not self._stop.wait(self.every):
             self.tick()
-
-
-def survey_options(args: argparse.Namespace, progress: "Progress | None") -> dict:
-    """The keyword arguments a single mission and a fleet share, from the options."""
-    return dict(
-        camera=args.camera,
-        altitude_m=args.altitude,
-        gsd_cm=args.gsd,
-        front_overlap=args.front_overlap,
-        side_overlap=args.side_overlap,
-        grid_angle=args.grid_angle,
-        speed=args.speed,
-        accel=args.accel,
-        flight_model=args.flight_model,
-        planner=args.planner,
-        seed=args.seed,
-        time_limit=args.time_limit,
-        work=args.work,
-        max_cells=args.max_cells,
-        allow_high=args.allow_high,
-        connectivity=args.connectivity,
-        trigger=args.trigger,
-        waypoints=args.waypoints,
-        max_items=args.max_items,
-        pattern=args.pattern,
-        holes=args.holes,
-        cells=args.cells,
-        min_views=args.min_views,
-        heading=args.heading,
-        endurance_min=args.endurance,
-        split_missions=args.split,
-        exclude=args.exclude,
-        repair=args.repair,
-        callback=progress.callback if progress else None,
-    )
 
 
 def terrain_options(args: argparse.Namespace) -> dict:
