@@ -17,8 +17,8 @@ from pathlib import Path
 from ..errors import InputError
 from ..options import HOLES, OUTPUTS
 from . import Interrupted, add_verbosity
-from .plan import (add_survey_arguments, add_terrain_arguments, check_limits, ground_station_options, positive_int,
-                   survey_options, terrain_options)
+from .options import (add_survey_arguments, add_terrain_arguments, check_limits, ground_station_options, positive_int,
+                      survey_options, terrain_options)
 
 #: Exit code of a batch that finished with some parcels failed.
 SOME_FAILED = 5

@@ -11,6 +11,7 @@ import json
 import sys
 
 from ..errors import InputError
+from .options import Progress, survey_options, with_progress
 
 
 def add_fleet_arguments(parser: argparse.ArgumentParser) -> None:
@@ -35,8 +36,6 @@ def run_fleet_plan(args: argparse.Namespace, formats: list[str], progress=None, 
     if args.takeoff or args.landing:
         raise InputError("with --uav or --fleet every vehicle has its own take-off and landing; drop --takeoff/--landing")
     vehicles = read_fleet_file(args.fleet) if args.fleet else tuple(parse_uav(u, i + 1) for i, u in enumerate(args.uav))
-    from .plan import Progress, survey_options, with_progress
-
     if progress is not None:
         progress = Progress(None)  # many planner runs: show the time spent, not one run's limit
     plan = with_progress(progress, plan_fleet_field, args.field, vehicles, **survey_options(args, progress), **(terrain or {}))

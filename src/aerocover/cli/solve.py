@@ -13,6 +13,7 @@ from ..errors import InputError
 from ..options import FLIGHT_MODEL_NAMES, OBJECTIVES
 from ..planners import available
 from . import STARTED, add_verbosity
+from .options import result_json
 
 if TYPE_CHECKING:
     from ..planners import Result
@@ -45,33 +46,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print a JSON object on stdout instead of a summary")
     add_verbosity(p)
     p.set_defaults(run=run)
-
-
-def result_json(instance_name: str, result: Result) -> dict:
-    """The JSON object ``solve --json`` prints for one path."""
-    c = result.cost
-    return {
-        "instance": instance_name,
-        "planner": result.planner,
-        "seed": result.seed,
-        "status": result.status,
-        "objective": c.objective,
-        "objective_value": c.value,
-        "path": result.path_rc.tolist(),
-        "cells": len(result.path),
-        "turns": c.turns,
-        "turns_by_angle": {str(k): v for k, v in c.turns_by_angle.items()},
-        "weighted": c.weighted,
-        "length": c.length,
-        "length_m": c.length_m,
-        "flight_time_s": c.flight_time_s,
-        "runtime_s": result.runtime,
-        "lower_bound": result.lower_bound,
-        "bound": result.bound,
-        "gap": result.gap,
-        "message": result.message,
-        "time_limit_bound": bool(result.extra.get("time_limit_bound", False)),
-    }
 
 
 def summary_text(instance_name: str, result: Result, wall: float | None = None) -> str:

@@ -16,7 +16,7 @@ from ..fleet import fleet_from_instance, plan_fleet
 from ..fleet.report import fleet_summary, fleet_text, split_strings
 from ..planners import Stop
 from ..problem import Instance
-from .solve import result_json
+from .options import result_json
 
 
 def run_fleet(args: argparse.Namespace, inst: Instance) -> int:

@@ -20,7 +20,7 @@ from pathlib import Path
 from ..errors import InputError
 from ..options import HOLES, OUTPUTS
 from . import add_verbosity
-from .plan import add_survey_arguments, check_limits, ground_station_options, positive_int, survey_options
+from .options import add_survey_arguments, check_limits, ground_station_options, positive_int, survey_options
 
 DESCRIPTION = """Plan every parcel of a layer (any vector file GDAL reads) as sorties flown from one base:
 each sortie takes off at --base, surveys one parcel or several (transiting between them at altitude,
