@@ -2,7 +2,7 @@
 
 ``auto`` first builds the sweep constructor's paths
 (:mod:`aerocover.planners.construct`). Small areas (``exact_cells`` cells or
-fewer) then go to the CP-SAT model of :mod:`aerocover.planners.exact`,
+fewer) then go to the CP-SAT model of :mod:`aerocover.planners.cpsat`,
 hinted with the best of them:
 
 - Under ``turns`` (the model's credit form) CP-SAT's core-guided search
@@ -73,7 +73,7 @@ class AutoParams:
         changes when LNS starts, not what either search finds.
     exact_workers : int
         CP-SAT workers on the passage form (``weighted``, ``time``); three
-        prove it fastest on two cores (:mod:`aerocover.planners.exact`).
+        prove it fastest on two cores (:mod:`aerocover.planners.cpsat`).
     race_share : float
         On larger areas, the share of LNS's work spent improving the best
         start path of each sweep axis (rows, columns, diagonals) in turn,
@@ -120,8 +120,8 @@ def default_work(n: int) -> float:
 class _CpSat:
     """CP-SAT on the whole area from a hinted path, run here or in a thread beside LNS.
 
-    The model is :func:`aerocover.planners.exact.build_model`, its portfolio
-    :func:`aerocover.planners.exact.configure`. Objective values and bounds
+    The model is :func:`aerocover.planners.cpsat.build_model`, its portfolio
+    :func:`aerocover.planners.cpsat.configure`. Objective values and bounds
     are in the surrogate's units without the paper's K2 (as in
     :func:`~aerocover.planners.construct.surrogate_cost`).
     """
@@ -130,7 +130,7 @@ class _CpSat:
                  deadline: float, target: float | None, workers: int):
         from ortools.sat.python import cp_model
 
-        from .exact import add_hint, build_model, configure
+        from .cpsat import add_hint, build_model, configure
 
         self.problem = problem
         self.hint = hint
@@ -204,7 +204,7 @@ class _CpSat:
         """``(path, status name, bound)``; the bound in the objective's units (turns, or J with K2)."""
         from ortools.sat.python import cp_model
 
-        from .exact import INFEASIBLE_REASON, objective_bound, read_path
+        from .cpsat import INFEASIBLE_REASON, objective_bound, read_path
 
         if self.error is not None:
             raise self.error

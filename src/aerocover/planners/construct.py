@@ -402,7 +402,7 @@ def _cp_sat_path(problem: Problem, deadline: float) -> np.ndarray | None:
     """Any coverage path by CP-SAT (small areas where the sweeps all failed)."""
     from ortools.sat.python import cp_model
 
-    from .exact import INFEASIBLE_REASON, build_model, read_path
+    from .cpsat import INFEASIBLE_REASON, build_model, read_path
 
     cm = build_model(problem)
     cm.model.ClearObjective()

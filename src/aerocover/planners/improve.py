@@ -17,7 +17,7 @@ nothing outside changes cost.
 The window's objective is the surrogate of :class:`~aerocover.cost.CostModel`
 (:meth:`~aerocover.cost.CostModel.move_weights`,
 :meth:`~aerocover.cost.CostModel.turn_weights`), its turns in the form of
-the exact model (:func:`aerocover.planners.exact.add_turns`; a cell where
+the exact model (:func:`aerocover.planners.cpsat.add_turns`; a cell where
 the path enters or leaves the window has its fixed heading on that side);
 a re-solved window replaces
 the old one when it is no worse (sideways moves let the search drift off
@@ -58,7 +58,7 @@ from ..problem import Problem
 from . import register
 from .base import Callback, History, Result, Stop, make_result
 from .construct import ConstructParams, construct_paths, surrogate_cost
-from .exact import FREE, NO_HEADING, SCALE, circuit_with_turns, heading_change, hint_path
+from .cpsat import FREE, NO_HEADING, SCALE, circuit_with_turns, heading_change, hint_path
 from ..stopping import by_work, solving, threads
 
 
