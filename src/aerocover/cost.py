@@ -30,22 +30,11 @@ A flight model times the waypoints a mission flies, at rest at both ends:
     every field mission measured. Every waypoint counts: closely spaced
     waypoints cap the speed, and a corner between long legs costs 0 s at
     45 degrees, 0.4 s at 90, 1.0 s at 135 and 1.5 s at 180.
-``point-mass`` (:class:`FlightModel`)
+``point-mass`` (:class:`aerocover.point_mass.PointMassModel`; :class:`FlightModel` here, by its earlier name)
     The earlier model: straight legs at constant acceleration, a share of
     cruise speed kept through each corner, from the IRIS+ measurements of
-    Di Franco and Buttazzo (ICARSC 2015; J. Intell. Robot. Syst. 83, 2016):
-    100 % straight on, 74 % through 45 degrees, 49.6 % through 90, 4 %
-    through 120 and a full stop from 135 on. A forward and a backward pass
-    cap each corner speed by what the legs around it allow
-    (``v_out**2 <= v_in**2 + 2 * accel * L``); each leg is then flown with a
-    trapezoidal (or, when short, triangular) speed profile:
-
-        v_peak = min(speed, sqrt(accel * L + (v_in**2 + v_out**2) / 2))
-        t_leg  = (2 * v_peak - v_in - v_out) / accel
-                 + (L - (2 * v_peak**2 - v_in**2 - v_out**2) / (2 * accel)) / v_peak
-
-    On long legs a corner that keeps a share ``r`` costs
-    ``(1 - r)**2 * speed / accel``: 0.34 s, 1.27 s and 5.0 s. It merges
+    Di Franco and Buttazzo (ICARSC 2015): on long legs a corner costs
+    0.34 s at 45 degrees, 1.27 s at 90 and 5.0 s from 135 on. It merges
     collinear waypoints, so waypoint count is invisible to it, and flown by
     the autopilot it is 6 to 21 % optimistic on per-cell missions.
 
@@ -67,76 +56,16 @@ from .errors import InputError
 from .flight import AutopilotModel
 from .grid import move_codes, turn_steps
 from .options import OBJECTIVES
+from .point_mass import PointMassModel
 
 #: Cell size in metres used for flight times when the grid has none.
 NOMINAL_CELL_M = 10.0
 
-_IRIS_KEEP = ((0.0, 1.0), (45.0, 0.74), (90.0, 0.496), (120.0, 0.04), (135.0, 0.0), (180.0, 0.0))
-
-
-@dataclass(frozen=True)
-class FlightModel:
-    """Point-mass kinematics of a multirotor flying waypoint to waypoint.
-
-    Parameters
-    ----------
-    speed : float
-        Cruise speed in m/s (default 5).
-    accel : float
-        Acceleration and braking in m/s^2 (default 1).
-    keep : tuple of (angle_deg, share)
-        Share of cruise speed kept through a corner of each heading change,
-        interpolated linearly; the default is the IRIS+ table.
-    """
-
-    speed: float = 5.0
-    accel: float = 1.0
-    keep: tuple[tuple[float, float], ...] = _IRIS_KEEP
-
-    name = "point-mass"
-
-    def __post_init__(self) -> None:
-        if not (self.speed > 0 and math.isfinite(self.speed)):
-            raise InputError(f"speed must be a positive number of m/s, not {self.speed!r}")
-        if not (self.accel > 0 and math.isfinite(self.accel)):
-            raise InputError(f"acceleration must be positive, not {self.accel!r}")
-        angles = [a for a, _ in self.keep]
-        if angles != sorted(angles) or angles[0] != 0.0 or angles[-1] < 180.0:
-            raise InputError("the corner-speed table must run from 0 to 180 degrees in order")
-        if any(not 0.0 <= s <= 1.0 for _, s in self.keep):
-            raise InputError("corner-speed shares must lie in [0, 1]")
-
-    def corner_keep(self, angle_deg: np.ndarray | float) -> np.ndarray:
-        """Share of cruise speed kept through a corner of ``angle_deg``."""
-        a, s = zip(*self.keep)
-        return np.interp(angle_deg, a, s)
-
-    def corner_loss(self, angle_deg: np.ndarray | float) -> np.ndarray:
-        """Seconds a corner costs over flying straight, on long legs."""
-        r = self.corner_keep(angle_deg)
-        return (1.0 - r) ** 2 * self.speed / self.accel
-
-    def time(self, points_xy: np.ndarray) -> float:
-        """Seconds to fly through the waypoints ``points_xy`` (metres), at rest at both ends.
-
-        Repeated points are ignored and collinear points do not slow the vehicle.
-
-        >>> FlightModel().time(np.array([[0.0, 0.0], [100.0, 0.0]]))  # 5 s up, 15 s cruise, 5 s down
-        25.0
-        """
-        return _point_mass_time(points_xy, self)
-
-    def turn_weights(self, cell_size: tuple[float, float]) -> np.ndarray:
-        """Surrogate seconds of a heading change of 0, 45, 90, 135 and 180 degrees: the loss on long legs."""
-        return self.corner_loss(np.array([0.0, 45.0, 90.0, 135.0, 180.0]))
-
-    def waypoint_cost(self, spacing_m) -> np.ndarray | float:
-        """Seconds an inner collinear waypoint costs: none, this model merges them."""
-        return np.zeros_like(np.asarray(spacing_m, dtype=float))
-
+#: The point-mass model by the name it had while it was defined here.
+FlightModel = PointMassModel
 
 #: The flight models by name; the first is the default.
-FLIGHT_MODELS = {"arducopter": AutopilotModel, "point-mass": FlightModel}
+FLIGHT_MODELS = {"arducopter": AutopilotModel, "point-mass": PointMassModel}
 
 
 #: The fastest ArduPilot Copter flies a mission's legs (``WPNAV_SPEED`` at most 2000 cm/s) and accelerates
@@ -194,40 +123,6 @@ def flight_time(points_xy: np.ndarray, model=None, waypoints: str = "compact") -
     return float(model.time(compact_polyline(p) if waypoints == "compact" else p))
 
 
-def _point_mass_time(points_xy: np.ndarray, model: FlightModel) -> float:
-    p = np.asarray(points_xy, dtype=float).reshape(-1, 2)
-    seg = np.diff(p, axis=0)
-    length = np.hypot(seg[:, 0], seg[:, 1])
-    keep = length > 1e-9
-    seg, length = seg[keep], length[keep]
-    if len(length) == 0:
-        return 0.0
-    heading = np.arctan2(seg[:, 1], seg[:, 0])
-    change = np.abs(np.degrees(np.diff(heading)))
-    change = np.minimum(change, 360.0 - change)
-    # merge collinear segments into legs
-    corner = change > 1e-6
-    leg_id = np.concatenate(([0], np.cumsum(corner)))
-    legs = np.bincount(leg_id, weights=length)
-    angles = change[corner]
-    v, a = model.speed, model.accel
-    cap = np.concatenate(([0.0], model.corner_keep(angles) * v, [0.0]))
-    m = len(legs)
-    s = cap.copy()
-    for i in range(m):  # forward: what can be reached accelerating
-        s[i + 1] = min(s[i + 1], math.sqrt(s[i] ** 2 + 2 * a * legs[i]))
-    for i in range(m - 1, -1, -1):  # backward: what can be braked from
-        s[i] = min(s[i], math.sqrt(s[i + 1] ** 2 + 2 * a * legs[i]))
-    vin, vout = s[:-1], s[1:]
-    peak = np.minimum(v, np.sqrt(a * legs + (vin**2 + vout**2) / 2))
-    ramp = (2 * peak**2 - vin**2 - vout**2) / (2 * a)
-    cruise = np.maximum(legs - ramp, 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t_cruise = np.where(peak > 0, cruise / np.where(peak > 0, peak, 1.0), 0.0)
-    t = (2 * peak - vin - vout) / a + t_cruise
-    return float(t.sum())
-
-
 @dataclass(frozen=True)
 class CostModel:
     """What a path costs, and which cost the planners minimise.
@@ -245,7 +140,7 @@ class CostModel:
         Metres between cell centres along a row (``dx``, between columns) and
         along a column (``dy``, between rows). ``None`` means unknown: flight
         times then use a nominal 10 m cell and say so.
-    flight : AutopilotModel or FlightModel
+    flight : AutopilotModel or PointMassModel
         The flight model of flight times (:data:`FLIGHT_MODELS`).
     waypoints : {"compact", "per-cell"}
         How the mission flies a path: a waypoint where the heading changes,
@@ -257,7 +152,7 @@ class CostModel:
     k1: float = 1.0
     k2: float = 2.0
     cell_size: tuple[float, float] | None = None
-    flight: AutopilotModel | FlightModel = field(default_factory=AutopilotModel)
+    flight: AutopilotModel | PointMassModel = field(default_factory=AutopilotModel)
     waypoints: str = "compact"
 
     def __post_init__(self) -> None:
