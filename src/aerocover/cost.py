@@ -20,7 +20,8 @@ Objectives
 
 Flight-time models
 ------------------
-A flight model times the waypoints a mission flies, at rest at both ends:
+A flight model (:class:`aerocover.flight.FlightModel` says what one gives)
+times the waypoints a mission flies, at rest at both ends:
 ``model.time(points_xy)``. Two are built in (:data:`FLIGHT_MODELS`):
 
 ``arducopter`` (:class:`aerocover.flight.AutopilotModel`, the default)
@@ -54,6 +55,7 @@ import numpy as np
 
 from .errors import InputError
 from .flight import AutopilotModel
+from .flight import FlightModel as AnyFlightModel  # the interface; FlightModel below is the point-mass model
 from .grid import move_codes, turn_steps
 from .options import OBJECTIVES
 from .point_mass import PointMassModel
@@ -106,7 +108,7 @@ def compact_polyline(points_xy: np.ndarray) -> np.ndarray:
     return p[np.concatenate(([True], ~straight, [True]))]
 
 
-def flight_time(points_xy: np.ndarray, model=None, waypoints: str = "compact") -> float:
+def flight_time(points_xy: np.ndarray, model: AnyFlightModel | None = None, waypoints: str = "compact") -> float:
     """Seconds to fly through ``points_xy`` (metres), at rest at both ends.
 
     ``waypoints="compact"`` flies a waypoint only where the heading changes
@@ -140,8 +142,9 @@ class CostModel:
         Metres between cell centres along a row (``dx``, between columns) and
         along a column (``dy``, between rows). ``None`` means unknown: flight
         times then use a nominal 10 m cell and say so.
-    flight : AutopilotModel or PointMassModel
-        The flight model of flight times (:data:`FLIGHT_MODELS`).
+    flight : aerocover.flight.FlightModel
+        The flight model of flight times: one of :data:`FLIGHT_MODELS`, or
+        any model with the same interface.
     waypoints : {"compact", "per-cell"}
         How the mission flies a path: a waypoint where the heading changes,
         or one at every cell; flight times and the surrogate follow it.
@@ -152,7 +155,7 @@ class CostModel:
     k1: float = 1.0
     k2: float = 2.0
     cell_size: tuple[float, float] | None = None
-    flight: AutopilotModel | PointMassModel = field(default_factory=AutopilotModel)
+    flight: AnyFlightModel = field(default_factory=AutopilotModel)
     waypoints: str = "compact"
 
     def __post_init__(self) -> None:

@@ -1,8 +1,19 @@
-"""Flight time of ArduPilot Copter through a list of waypoints: :class:`AutopilotModel`.
+"""Flight models: what each gives (:class:`FlightModel`), and ArduPilot Copter's (:class:`AutopilotModel`).
 
-The model follows how Copter's waypoint navigation (AC_WPNav with S-curves,
-``libraries/AP_Math/SCurve.cpp``) builds the position target, then fits the
-two numbers the code does not fix.
+A flight model times the waypoints a mission flies, and gives the planners
+the per-move and per-turn surrogate of that time
+(:meth:`aerocover.cost.CostModel.move_weights`,
+:meth:`aerocover.cost.CostModel.turn_weights`). Three satisfy
+:class:`FlightModel`: :class:`AutopilotModel` here (the default), the
+earlier :class:`aerocover.point_mass.PointMassModel`, and
+:class:`aerocover.terrain.TerrainFlight`, which adds the climbs and descents
+over the ground to either.
+
+ArduPilot Copter
+================
+:class:`AutopilotModel` follows how Copter's waypoint navigation (AC_WPNav
+with S-curves, ``libraries/AP_Math/SCurve.cpp``) builds the position
+target, then fits the two numbers the code does not fix.
 
 Legs
 ----
@@ -87,12 +98,50 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from typing import Protocol, runtime_checkable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import InputError
 
-__all__ = ["AutopilotModel"]
+__all__ = ["AutopilotModel", "FlightModel"]
+
+
+@runtime_checkable
+class FlightModel(Protocol):
+    """What every flight model gives: a mission's time, and the planners' surrogate of it.
+
+    :func:`aerocover.cost.evaluate`, the sorties and the tours call
+    :meth:`time`; :class:`aerocover.cost.CostModel` builds the planners'
+    weights from :attr:`speed`, :meth:`turn_weights` and
+    :meth:`waypoint_cost`. A model may also give ``leg_times(points_xy)``,
+    the seconds of each leg (:meth:`AutopilotModel.leg_times`), which
+    :class:`aerocover.terrain.TerrainFlight` uses where there is one.
+
+    Examples
+    --------
+    >>> from aerocover.point_mass import PointMassModel
+    >>> all(isinstance(m, FlightModel) for m in (AutopilotModel(), PointMassModel()))
+    True
+    """
+
+    @property
+    def name(self) -> str:
+        """The model's name in :data:`aerocover.cost.FLIGHT_MODELS` (``arducopter``, ``point-mass``)."""
+
+    @property
+    def speed(self) -> float:
+        """Cruise speed, m/s."""
+
+    def time(self, points_xy: ArrayLike) -> float:
+        """Seconds from rest at the first point through every point to rest at the last (``(n, 2)`` metres)."""
+
+    def turn_weights(self, cell_size: tuple[float, float]) -> np.ndarray:
+        """Surrogate seconds of a heading change of 0, 45, 90, 135 and 180 degrees on a grid of ``cell_size``."""
+
+    def waypoint_cost(self, spacing_m: ArrayLike) -> np.ndarray | float:
+        """Seconds each inner collinear waypoint adds in a run of waypoints ``spacing_m`` apart."""
 
 #: Polylines of at most this many points are solved in plain Python, longer ones with numpy.
 _SMALL = 64

@@ -20,7 +20,8 @@ count is invisible to it, and flown by the autopilot it is 6 to 21 %
 optimistic on per-cell missions.
 
 It is the ``point-mass`` model of :data:`aerocover.cost.FLIGHT_MODELS`, and
-``aerocover.cost.FlightModel`` by its earlier name.
+``aerocover.cost.FlightModel`` by its earlier name; it satisfies
+:class:`aerocover.flight.FlightModel`.
 """
 
 from __future__ import annotations

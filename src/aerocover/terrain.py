@@ -56,6 +56,7 @@ import numpy as np
 import shapely
 
 from .errors import InputError
+from .flight import FlightModel
 from .options import FRAMES, TOLERANCE_M
 
 __all__ = ["Terrain", "TerrainFollowing", "TerrainFlight", "read_dem", "FRAMES", "SPEED_UP", "SPEED_DOWN"]
@@ -542,7 +543,7 @@ class TerrainFlight:
     its turns only, as the grid angle search times lawnmowers.
     """
 
-    base: object
+    base: FlightModel
     follow: TerrainFollowing
     insert: bool = False
     up: float = SPEED_UP
