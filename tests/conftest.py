@@ -2,17 +2,11 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
 from aerocover import read_instance
 
-DATA = Path(__file__).parent / "data"
-
-
-def instance_path(name: str) -> Path:
-    return DATA / f"{name}.json"
+from tests.helpers import instance_path
 
 
 @pytest.fixture(scope="session")

@@ -6,7 +6,7 @@ import pytest
 
 from aerocover.cli import main
 
-from fieldplan_support import DATA, EXAMPLE
+from tests.helpers import DATA, EXAMPLE
 
 F = str(EXAMPLE)
 GRID = str(DATA / "vineyard-area1.json")

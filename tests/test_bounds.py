@@ -24,7 +24,7 @@ from aerocover.bounds import (
 from aerocover.planners.exact import plan_exact
 from aerocover.problem import Problem
 
-from areas import boundary_cells, largest_part, polygon_masks
+from tests.helpers import boundary_cells, largest_part, polygon_masks
 
 
 def _lines_by_walking(grid: Grid):

@@ -11,9 +11,7 @@ import pytest
 
 from aerocover.cli import main
 
-from pathlib import Path
-
-DATA = Path(__file__).parent / "data"
+from tests.helpers import DATA
 
 
 def run(*args: str) -> subprocess.CompletedProcess:

@@ -28,9 +28,9 @@ from aerocover import cost, options
 from aerocover.cli import main
 from aerocover.planners import BUILTIN, PLANNERS
 
-HEAVY = ("ortools", "numba", "scipy.optimize", "pandas", "matplotlib", "numpy", "shapely", "pyproj")
+from tests.helpers import EXAMPLE
 
-EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "fr_vineyard_rpg2022_846.geojson"
+HEAVY = ("ortools", "numba", "scipy.optimize", "pandas", "matplotlib", "numpy", "shapely", "pyproj")
 
 # run in a fresh interpreter: the modules loaded by importing the command line, building its parser and running
 # each command given, printed as JSON

@@ -11,7 +11,7 @@ from aerocover import CostModel, Grid, NoPathError, Stop, check_path, make_probl
 from aerocover.planners.construct import ConstructParams, construct_paths, surrogate_cost
 from aerocover.problem import Problem
 
-from areas import boundary_cells, largest_part, polygon_masks
+from tests.helpers import boundary_cells, largest_part, polygon_masks
 
 
 def _problem(mask, connectivity, pick) -> Problem | None:

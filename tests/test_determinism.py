@@ -17,7 +17,7 @@ import pytest
 
 from aerocover.cli import main
 
-from fieldplan_support import DATA, EXAMPLE
+from tests.helpers import DATA, EXAMPLE
 
 POINTS = ["--takeoff", "3.19680,43.38079", "--landing", "3.19636,43.38180"]
 # the default planner and grid search, on a smaller work budget than the default; the mission files and the summary

@@ -40,7 +40,7 @@ from aerocover.mission import plan_field, write_outputs
 from aerocover.mission import dji, litchi
 from aerocover.mission.replay import REACHED_EARLY_M, replay
 
-from fieldplan_support import EXAMPLE, HOLES, field_truth
+from tests.helpers import EXAMPLE, HOLES, field_truth
 
 GEOD = pyproj.Geod(ellps="WGS84")
 KML = "{http://www.opengis.net/kml/2.2}"
@@ -398,7 +398,7 @@ def check_flight(kmz: dict, plan, truth, *, heading: bool, drone: str, payload: 
 
 def test_the_reader_reads_a_wayline_aerocover_did_not_write():
     """A KMZ written by hand from DJI's element tables (tests/data/wpml): the reader is DJI's tables', not the writer's."""
-    from fieldplan_support import DATA
+    from tests.helpers import DATA
 
     kmz = read_kmz((DATA / "wpml" / "hand_written_m3e.kmz").read_bytes())
     assert (kmz["config"]["drone"], kmz["config"]["payload"]) == ("M3E", "M3E")
@@ -508,7 +508,7 @@ def replace_plan(plan, mission):
 # ---------------------------------------------------------------- terrain
 @pytest.fixture(scope="module")
 def hill_dem(tmp_path_factory):
-    from test_terrain import hill, write_dem
+    from tests.test_terrain import hill, write_dem
 
     return write_dem(tmp_path_factory.mktemp("dem") / "hill.tif", hill), hill
 

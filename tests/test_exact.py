@@ -10,7 +10,7 @@ from aerocover.planners.construct import surrogate_cost
 from aerocover.planners.improve import improve
 from aerocover.problem import Problem
 
-from areas import largest_part
+from tests.helpers import largest_part
 
 
 def _all_paths(problem: Problem):

@@ -19,7 +19,7 @@ from aerocover.cli import main
 from aerocover.errors import InputError
 from aerocover.field import read_field, read_raw
 
-from fieldplan_support import DATA
+from tests.helpers import DATA
 
 VINEYARD = DATA / "fr_vineyard_rpg2022_346.geojson"  # lon -0.29, western France
 

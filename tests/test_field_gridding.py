@@ -11,7 +11,7 @@ from aerocover.errors import InputError
 from aerocover.field import read_field
 from aerocover.field.gridding import auto_angle, coverage, edge_bearings, grid_field, serpentine_time
 
-from fieldplan_support import EXAMPLE, HOLES
+from tests.helpers import EXAMPLE, HOLES
 
 
 def test_rectangle_exact_tiling():

@@ -12,7 +12,7 @@ from shapely.geometry import MultiPolygon, Polygon, box, mapping
 from aerocover.errors import InputError
 from aerocover.field import from_geometry, read_field, read_raw, utm_for, utm_zone
 
-from fieldplan_support import EXAMPLE, HOLES
+from tests.helpers import EXAMPLE, HOLES
 
 # a 200 m x 100 m field near Montpellier, with one 40 m x 20 m hole
 LON0, LAT0 = 3.8, 43.6

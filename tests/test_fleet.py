@@ -23,7 +23,7 @@ from aerocover.fleet.report import fleet_summary, split_strings
 from aerocover.grid import Grid, components
 from aerocover.problem import check_path, diagnose, read_instance
 
-from conftest import instance_path
+from tests.helpers import instance_path
 
 
 

@@ -11,7 +11,7 @@ from aerocover.cli import main
 from aerocover.grid import Grid
 from aerocover.problem import check_path, make_problem
 
-from conftest import instance_path
+from tests.helpers import instance_path
 
 VINEYARD = json.loads(instance_path("vineyard-field").read_text())
 

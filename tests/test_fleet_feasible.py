@@ -13,7 +13,7 @@ from aerocover.grid import Grid, components
 from aerocover.planners import Stop
 from aerocover.problem import Problem, check_path, diagnose, read_instance
 
-from conftest import instance_path
+from tests.helpers import instance_path
 
 
 def random_cases(count, seed=7):

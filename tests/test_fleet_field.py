@@ -20,7 +20,7 @@ from aerocover.fleet.field import (  # noqa: E402
 )
 from aerocover.grid import components  # noqa: E402
 
-from fieldplan_support import EXAMPLE, camera_replay, field_truth, planner  # noqa: E402
+from tests.helpers import EXAMPLE, camera_replay, field_truth, planner  # noqa: E402
 
 # Two yards beside the bundled vineyard (fr_vineyard_rpg2022_846, 0.78 ha).
 NORTH = "3.19636,43.38180"

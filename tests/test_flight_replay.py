@@ -12,8 +12,10 @@ import pytest
 from aerocover.errors import InputError
 from aerocover.flight import AutopilotModel
 
-DATA = Path(__file__).parent / "data" / "flight"
-SITL = json.loads((DATA / "ardupilot-copter-sitl.json").read_text())
+from tests.helpers import DATA
+
+FLIGHT = DATA / "flight"
+SITL = json.loads((FLIGHT / "ardupilot-copter-sitl.json").read_text())
 SHAPES = SITL["shapes"]["records"]
 FIELDS = [r for r in SITL["fields"]["records"] if r["sitl_seconds"] is not None]
 EARTH_RADIUS_M = 6378137.0
@@ -51,7 +53,7 @@ def test_shape_replay(rec):
 
 @pytest.mark.parametrize("rec", FIELDS, ids=[Path(r["file"]).stem for r in FIELDS])
 def test_field_replay(rec):
-    xy, speed = read_wpl(DATA / rec["file"])
+    xy, speed = read_wpl(FLIGHT / rec["file"])
     assert speed is not None
     got = AutopilotModel(speed=speed).time(xy)
     assert abs(got - rec["sitl_seconds"]) <= 0.05 * rec["sitl_seconds"], (got, rec["sitl_seconds"])
@@ -60,7 +62,7 @@ def test_field_replay(rec):
 def test_field_timing_includes_take_off_leg():
     # the timing starts above the take-off point: without that leg the model falls well short
     rec = next(r for r in FIELDS if r["file"].endswith("nl_field_188_nonconvex-qgc.waypoints"))
-    xy, speed = read_wpl(DATA / rec["file"])
+    xy, speed = read_wpl(FLIGHT / rec["file"])
     model = AutopilotModel(speed=speed)
     assert abs(model.time(xy) - rec["sitl_seconds"]) < 0.01 * rec["sitl_seconds"]
     assert model.time(xy[1:]) < 0.95 * rec["sitl_seconds"]

@@ -31,7 +31,7 @@ from aerocover.field import read_field
 from aerocover.field.projection import utm_for
 from aerocover.io import FolderLock
 
-from fieldplan_support import DATA, EXAMPLE
+from tests.helpers import DATA, EXAMPLE
 
 FAST = ["--planner", "construct", "--work", "0.5", "--grid-angle", "0", "-q"]
 

@@ -14,7 +14,7 @@ from aerocover.planners.construct import construct_paths, surrogate_cost
 from aerocover.planners.improve import LnsParams, _directions, _walk, improve, resplice, splice, window_model
 from aerocover.problem import Problem
 
-from areas import boundary_cells, largest_part, polygon_masks
+from tests.helpers import boundary_cells, largest_part, polygon_masks
 
 #: Seconds after which a run stopped by its window count would give up (a
 #: safety net: every run here ends by its count or target in a few seconds).

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
 from aerocover import CostModel, Grid, Stop, make_problem, read_instance, solve
 from aerocover.bounds import turn_lower_bound
 
-DATA = Path(__file__).parent / "data"
+from tests.helpers import DATA
+
 #: The instance files that carry a reference (turns known, perhaps proven optimal).
 REFERENCED = [p.stem for p in sorted(DATA.glob("*.json")) if "turns" in (read_instance(p).reference or {})]
 

@@ -11,7 +11,7 @@ from aerocover.field import from_geometry, read_field
 from aerocover.field.projection import utm_for
 from aerocover.mission import plan_field, write_outputs
 
-from fieldplan_support import SHARED_FIELDS, camera_replay, planner
+from tests.helpers import SHARED_FIELDS, camera_replay, planner
 
 FIELDS = sorted(SHARED_FIELDS.glob("*.geojson")) if SHARED_FIELDS.is_dir() else []
 TARGET_CELLS = 30

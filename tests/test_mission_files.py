@@ -20,7 +20,7 @@ from aerocover.mission.model import (
     NAV_WAYPOINT,
 )
 
-from fieldplan_support import HOLES, MissionItems, camera_replay, field_truth, footprints, mavsdk_import
+from tests.helpers import HOLES, MissionItems, camera_replay, field_truth, footprints, mavsdk_import
 
 TAKEOFF = (23.80505, 58.84381)  # 60 m south-west of the field
 LANDING = (23.81000, 58.84500)  # 45 m east of it

@@ -11,7 +11,7 @@ from aerocover.cli import main
 from aerocover.io import BATCH_MANIFEST, is_own_png
 from aerocover.mission import OUTPUTS, parse_formats
 
-from fieldplan_support import DATA, EXAMPLE
+from tests.helpers import DATA, EXAMPLE
 
 #: What a plan writes by default with the default camera (the Phantom 4 RTK: no DJI wayline file, no Litchi CSV).
 OUTPUT_NAMES = [OUTPUTS[k] for k in parse_formats("all", "phantom4rtk")]

@@ -4,7 +4,7 @@
 grid cell, so a route or a writer that drops photos would still report
 100 %. Here the photos come from the ``mission.waypoints`` files as
 pymavlink reads them, replayed as ArduPilot's camera takes them
-(:func:`fieldplan_support.camera_replay`: a shot after each
+(:func:`tests.helpers.camera_replay`: a shot after each
 ``IMAGE_START_CAPTURE``; for compact missions a shot where a
 ``DO_SET_CAM_TRIGG_DIST`` asks for one and then one every trigger distance
 along the flight from the run's start), and the field from its GeoJSON file
@@ -45,7 +45,7 @@ import shapely
 
 from aerocover.mission import plan_field, write_outputs
 
-from fieldplan_support import DATA, SHARED_FIELDS, camera_replay, field_truth, footprints
+from tests.helpers import DATA, SHARED_FIELDS, camera_replay, field_truth, footprints
 
 #: DJI Phantom 4 RTK: sensor width and height and focal length, mm (dji.com/phantom-4-rtk/info).
 SENSOR_W_MM, SENSOR_H_MM, FOCAL_MM = 13.2, 8.8, 8.8

@@ -7,7 +7,7 @@ import pytest
 from aerocover.cli import main
 from aerocover.cli.plan import Progress
 
-from fieldplan_support import EXAMPLE, planner
+from tests.helpers import EXAMPLE, planner
 
 # the README's main command: take-off 20 m south of the vineyard, landing 20 m west
 README_ARGS = [str(EXAMPLE), "--takeoff", "3.19680,43.38079", "--landing", "3.19636,43.38180",

@@ -8,7 +8,7 @@ from aerocover import __version__
 from aerocover.cli import main
 from aerocover.grid import move_codes
 
-from fieldplan_support import DATA, EXAMPLE
+from tests.helpers import DATA, EXAMPLE
 
 FIELD = str(DATA / "fr_vineyard_rpg2022_346.geojson")
 # the options' effects are what is tested: a small grid (80 m), the constructor ended by its work

@@ -11,7 +11,7 @@ import shapely
 
 from aerocover.cli import join_point_values, main
 
-from fieldplan_support import DATA, EXAMPLE
+from tests.helpers import DATA, EXAMPLE
 
 WEST = DATA / "fr_vineyard_rpg2022_346.geojson"  # western France, longitude -0.29
 SOUTH_OF_WEST = "-0.29400,45.51854"  # about 30 m south of the vineyard

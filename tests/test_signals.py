@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from fieldplan_support import DATA
+from tests.helpers import DATA
 
 FIELD = DATA / "fr_vineyard_rpg2022_346.geojson"  # 120 cells: auto runs CP-SAT in a thread beside LNS
 

@@ -17,7 +17,7 @@ from aerocover.mission import plan_field, write_outputs
 from aerocover.mission.lawnmower import lawnmowers
 from aerocover.mission.pipeline import flown_waypoints, no_fly_zones
 
-from fieldplan_support import EXAMPLE, camera_replay
+from tests.helpers import EXAMPLE, camera_replay
 
 # the sweep constructor on a given angle at 80 m: the route the pipeline chooses is tested, not the planner's
 FAST = dict(camera="phantom4rtk", altitude_m=80, planner="construct", work=0.5, grid_angle=0.0)

@@ -29,7 +29,7 @@ from aerocover.mission.model import DO_SET_CAM_TRIGG_DIST, NAV_LAND, NAV_TAKEOFF
 from aerocover.mission.waypoints import TERRAIN
 from aerocover.terrain import TerrainFlight, TerrainFollowing, Terrain
 
-from fieldplan_support import DATA, EXAMPLE, camera_replay, mavsdk_import
+from tests.helpers import DATA, EXAMPLE, camera_replay, mavsdk_import
 
 FIELD = read_field(EXAMPLE)  # the 0.78 ha vineyard, UTM zone 31N
 PROJ = FIELD.projection

@@ -32,7 +32,7 @@ from aerocover.mission.replay import replay
 from aerocover.mission.wpl import read_wpl
 from aerocover.views import count_views, field_samples, field_views, footprints, view_stats
 
-from fieldplan_support import DATA, EXAMPLE
+from tests.helpers import DATA, EXAMPLE
 
 VIEWS = DATA / "flight" / "views"
 SITL_FIELDS = ["us_ca_vineyard_scm2023_5500077", "bf_cotton_jecam_8408", "rw_field_nasaharvest2021_8",

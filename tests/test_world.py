@@ -22,7 +22,7 @@ from aerocover.errors import InputError
 from aerocover.field import from_geometry, utm_for
 from aerocover.mission import plan_field, write_outputs
 
-from fieldplan_support import camera_replay, footprints
+from tests.helpers import camera_replay, footprints
 
 # where the planner and the grid's angle are not what is tested: the sweep constructor on a given angle, at 60 m
 FAST = dict(camera="phantom4rtk", altitude_m=60, planner="construct", work=0.5, grid_angle=0.0)

@@ -12,7 +12,7 @@ import pytest
 from aerocover import io
 from aerocover.cli import main
 
-from fieldplan_support import EXAMPLE
+from tests.helpers import EXAMPLE
 
 PLAN = ["plan", str(EXAMPLE), "--pattern", "lawnmower", "--grid-angle", "0", "-q"]
 

@@ -1,4 +1,8 @@
-"""What the field and mission tests share: paths and the planner to use (not a test module)."""
+"""What the tests share (not a test module): the data's paths, the planner to use, missions and fields read back
+without aerocover, and random areas for property tests.
+
+The test modules import it as ``tests.helpers``; ``conftest.py`` holds the fixtures.
+"""
 
 from __future__ import annotations
 
@@ -7,13 +11,22 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import shapely
+from hypothesis import strategies as st
 
+from aerocover import Grid
 from aerocover.planners import available
 
 ROOT = Path(__file__).resolve().parents[1]
+#: tests/data: the small benchmark instances, fields and recorded flights the tests read.
 DATA = Path(__file__).resolve().parent / "data"
 EXAMPLE = ROOT / "examples" / "fr_vineyard_rpg2022_846.geojson"
 HOLES = DATA / "ee_field_130_holes.geojson"
+
+
+def instance_path(name: str) -> Path:
+    """The benchmark instance ``name`` in tests/data."""
+    return DATA / f"{name}.json"
 
 
 def _shared_fields() -> Path:
@@ -97,8 +110,6 @@ class FieldTruth:
 
     @property
     def holes_m(self) -> list:
-        import shapely
-
         parts = getattr(self.m, "geoms", [self.m])
         return [shapely.Polygon(r) for p in parts for r in p.interiors]
 
@@ -111,7 +122,6 @@ def _transformer(src: int, dst: int):
 
 def field_truth(path: Path) -> FieldTruth:
     """The field of a one-feature GeoJSON file, read with json and shapely and projected with pyproj."""
-    import shapely
     from pyproj.aoi import AreaOfInterest
     from pyproj.database import query_utm_crs_info
     from shapely.geometry import shape
@@ -131,8 +141,6 @@ def footprints(xy_m: np.ndarray, along_m: float, across_m: float, angle_deg: flo
     """Rectangles (shapely, metres) ``along_m`` along the bearing ``angle_deg`` (clockwise from north) and
     ``across_m`` across it, centred on each point: the photos a camera takes there, flying that way."""
     import math
-
-    import shapely
 
     b = math.radians(angle_deg)
     u = np.array([math.sin(b), math.cos(b)])
@@ -178,3 +186,41 @@ def mavsdk_import(path):
     system = sdk.first_autopilot(timeout_s=5.0)
     assert system is not None
     return MissionRaw(system).import_qgroundcontrol_mission(str(path))
+
+
+# Random irregular areas for property tests: random polygons gridded into masks.
+
+
+@st.composite
+def polygon_masks(draw, max_side: int = 12, min_cells: int = 6):
+    """A boolean mask: cell centres inside a random star-shaped polygon, maybe with a hole."""
+    k = draw(st.integers(5, 11))
+    radii = draw(st.lists(st.floats(0.35, 1.0), min_size=k, max_size=k))
+    turn = draw(st.floats(0.0, 2 * np.pi))
+    side = draw(st.integers(5, max_side))
+    angles = turn + np.linspace(0.0, 2 * np.pi, k, endpoint=False)
+    r = np.asarray(radii) * side / 2
+    ring = np.column_stack((side / 2 + r * np.cos(angles), side / 2 + r * np.sin(angles)))
+    poly = shapely.Polygon(ring)
+    if draw(st.booleans()):
+        hole = shapely.Point(side / 2, side / 2).buffer(draw(st.floats(0.5, side / 6)))
+        poly = poly.difference(hole)
+    yy, xx = np.mgrid[0:side, 0:side] + 0.5
+    mask = shapely.contains_xy(poly, xx, yy)
+    if mask.sum() < min_cells:
+        mask[: 2, : 3] = True
+    return mask
+
+
+def largest_part(grid: Grid) -> Grid:
+    """The grid of the largest connected part of ``grid``."""
+    from aerocover.grid import components
+
+    label = components(grid)
+    keep = np.flatnonzero(label == np.bincount(label).argmax())
+    return grid.subgrid(keep.tolist())
+
+
+def boundary_cells(grid: Grid) -> np.ndarray:
+    """Cells with fewer neighbours than the connectivity allows."""
+    return np.flatnonzero(grid.degree() < grid.connectivity)
