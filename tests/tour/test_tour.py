@@ -401,7 +401,7 @@ def test_dji_waylines_face_each_parcels_grid_over_its_photos(tmp_path):
     """A DJI camera's tour writes mission.kmz in every sortie (in the folder's record), every photo taken facing
     its own parcel's grid, the second parcel's as the first's; the turn between them is flown on the transit."""
     from shapely import affinity
-    from tests.test_dji_litchi import read_kmz
+    from tests.mission.test_dji_litchi import read_kmz
 
     west = _parcel(0)
     east = affinity.rotate(_parcel(2), 35, origin="centroid")
