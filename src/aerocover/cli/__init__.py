@@ -1,9 +1,12 @@
 """The ``aerocover`` command line: a thin layer over the public API.
 
 Each subcommand lives in its own module with ``add_parser(subparsers)``
-registering its arguments and a ``run(args) -> int`` function. Errors become
-one line on stderr and an exit code: 2 for bad input, 3 where no coverage
-path exists; nothing is written then.
+registering its arguments and a ``run(args) -> int`` function; ``plan`` and
+``solve`` hand a fleet over to their fleet module by :func:`fleet_runner`,
+importing none of it, and the shared options are in
+:mod:`aerocover.cli.options`. Errors become one line on stderr and an exit
+code: 2 for bad input, 3 where no coverage path exists; nothing is written
+then.
 """
 
 from __future__ import annotations
@@ -31,6 +34,9 @@ from ..stopping import stop_all, wait_all  # noqa: E402
 
 #: Subcommand modules, in the order ``aerocover --help`` lists them.
 COMMANDS = ["solve", "cameras", "plan", "batch", "tour"]
+
+#: The module that runs a command for a fleet of vehicles, to which the command hands over.
+FLEET_RUNNERS = {"plan": "plan_fleet", "solve": "solve_fleet"}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -99,6 +105,13 @@ def build_parser() -> argparse.ArgumentParser:
             raise
         module.add_parser(sub)
     return parser
+
+
+def fleet_runner(command: str):
+    """The ``run_fleet`` of the module that runs ``command`` for a fleet: ``plan`` with ``--uav`` or ``--fleet``,
+    ``solve`` on a fleet instance. Loaded only then, and named here, so that neither the command nor its fleet
+    module imports the other."""
+    return importlib.import_module(f"{__name__}.{FLEET_RUNNERS[command]}").run_fleet
 
 
 def add_verbosity(parser: argparse.ArgumentParser) -> None:

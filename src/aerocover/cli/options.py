@@ -4,9 +4,9 @@
 checks, a plan and a fleet's plan show the same progress bar, and ``solve``
 prints a path, and each vehicle's path of a fleet instance, as the same
 JSON object. Each command takes these from here and imports no other
-command: only ``plan`` with vehicles hands over to
-:mod:`aerocover.cli.plan_fleet`, and ``solve`` on a fleet instance to
-:mod:`aerocover.cli.solve_fleet`, neither of which imports it back.
+command: ``plan`` with vehicles hands over to :mod:`aerocover.cli.plan_fleet`,
+and ``solve`` on a fleet instance to :mod:`aerocover.cli.solve_fleet`, through
+:func:`aerocover.cli.fleet_runner`.
 """
 
 from __future__ import annotations
@@ -35,6 +35,20 @@ def positive_int(text: str) -> int:
     if n < 1:
         raise argparse.ArgumentTypeError(f"{n} is not a number from 1")
     return n
+
+
+def add_fleet_arguments(parser: argparse.ArgumentParser) -> None:
+    """The ``--uav`` and ``--fleet`` options of ``aerocover plan``."""
+    g = parser.add_argument_group("fleet (split the field among several vehicles)")
+    g.add_argument("--uav", action="append", default=[], metavar="LON,LAT[:LON,LAT]",
+                   help="one vehicle's take-off[:landing] point; repeat for each vehicle")
+    g.add_argument("--fleet", metavar="FILE",
+                   help="TOML or JSON fleet file: per vehicle name, takeoff, landing, speed, endurance_min")
+
+
+def wants_fleet(args: argparse.Namespace) -> bool:
+    """Whether ``plan`` was given vehicles (``--uav`` or ``--fleet``): it then hands over to the fleet's runner."""
+    return bool(getattr(args, "uav", None) or getattr(args, "fleet", None))
 
 
 def add_survey_arguments(p: argparse.ArgumentParser) -> None:

@@ -15,10 +15,10 @@ import sys
 from pathlib import Path
 
 from ..options import HOLES, OUTPUTS
-from . import add_verbosity
-from .options import (Progress, add_survey_arguments, add_terrain_arguments, check_limits, ground_station_options,
-                      input_files, positive_int, survey_options, terrain_options, with_progress)
-from .plan_fleet import add_fleet_arguments, run_fleet_plan, wants_fleet
+from . import add_verbosity, fleet_runner
+from .options import (Progress, add_fleet_arguments, add_survey_arguments, add_terrain_arguments, check_limits,
+                      ground_station_options, input_files, positive_int, survey_options, terrain_options, wants_fleet,
+                      with_progress)
 
 DESCRIPTION = """From a field boundary to the mission files a ground station flies:
 QGroundControl .plan, QGC WPL 110 waypoints, KML, GeoJSON, CSV, map.png and summary.json;
@@ -90,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
     with FolderLock(args.out):  # one run at a time writes to a folder
         OutputFolder(args.out, field_identity(args.field), overwrite=args.overwrite, inputs=args.inputs).check(names)
         if fleet:
-            return run_fleet_plan(args, formats, progress, terrain)
+            return fleet_runner("plan")(args, formats, progress, terrain)
         kwargs = survey_options(args, progress)
         kwargs.update(ground_station_options(args, formats))
         plan = with_progress(progress, plan_field, args.field, takeoff=args.takeoff, landing=args.landing, **kwargs, **terrain)

@@ -1,7 +1,8 @@
 """``aerocover plan FIELD --uav ... --uav ...`` (or ``--fleet FILE``): one mission per vehicle.
 
-Called by :mod:`aerocover.cli.plan` when vehicles are given; the fleet logic
-is :func:`aerocover.fleet.field.plan_fleet_field`.
+``aerocover plan`` hands over to :func:`run_fleet` when vehicles are given,
+through :func:`aerocover.cli.fleet_runner`; the fleet logic is
+:func:`aerocover.fleet.field.plan_fleet_field`.
 """
 
 from __future__ import annotations
@@ -14,20 +15,7 @@ from ..errors import InputError
 from .options import Progress, survey_options, with_progress
 
 
-def add_fleet_arguments(parser: argparse.ArgumentParser) -> None:
-    """The ``--uav`` and ``--fleet`` options of ``aerocover plan``."""
-    g = parser.add_argument_group("fleet (split the field among several vehicles)")
-    g.add_argument("--uav", action="append", default=[], metavar="LON,LAT[:LON,LAT]",
-                   help="one vehicle's take-off[:landing] point; repeat for each vehicle")
-    g.add_argument("--fleet", metavar="FILE",
-                   help="TOML or JSON fleet file: per vehicle name, takeoff, landing, speed, endurance_min")
-
-
-def wants_fleet(args: argparse.Namespace) -> bool:
-    return bool(getattr(args, "uav", None) or getattr(args, "fleet", None))
-
-
-def run_fleet_plan(args: argparse.Namespace, formats: list[str], progress=None, terrain: dict | None = None) -> int:
+def run_fleet(args: argparse.Namespace, formats: list[str], progress=None, terrain: dict | None = None) -> int:
     """Plan and write a fleet mission; print the fleet summary (or its JSON)."""
     from ..fleet.field import fleet_field_text, parse_uav, plan_fleet_field, read_fleet_file, write_fleet_outputs
 

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 from ..errors import InputError
 from ..options import FLIGHT_MODEL_NAMES, OBJECTIVES
 from ..planners import available
-from . import STARTED, add_verbosity
+from . import STARTED, add_verbosity, fleet_runner
 from .options import result_json
 
 if TYPE_CHECKING:
@@ -84,9 +84,7 @@ def run(args: argparse.Namespace) -> int:
     check_pictures(args)
     inst = read_instance(args.instance)
     if args.uav is None and inst.start is None:
-        from .solve_fleet import run_fleet
-
-        return run_fleet(args, inst)
+        return fleet_runner("solve")(args, inst)
     cell_size = (args.cell_size, args.cell_size) if args.cell_size else inst.cell_size
     if args.cell_size is not None and not args.cell_size > 0:
         raise InputError("--cell-size must be positive metres")

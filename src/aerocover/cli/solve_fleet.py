@@ -1,7 +1,8 @@
 """``aerocover solve`` on a fleet instance: split the area, one path per vehicle.
 
-Called by :mod:`aerocover.cli.solve` when the instance has a ``uavs`` list and
-no ``--uav K`` picks a single vehicle. The objective defaults to ``time``:
+``aerocover solve`` hands over to :func:`run_fleet` when the instance has a
+``uavs`` list and no ``--uav K`` picks a single vehicle, through
+:func:`aerocover.cli.fleet_runner`. The objective defaults to ``time``:
 the fleet is balanced on flight time, so its parts are planned for it too.
 """
 
