@@ -1,0 +1,62 @@
+"""Ctrl-C and SIGTERM in the middle of a CP-SAT search: stopped cleanly, one line, nothing written."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from tests.helpers import DATA
+
+FIELD = DATA / "fr_vineyard_rpg2022_346.geojson"  # 120 cells: auto runs CP-SAT in a thread beside LNS
+
+
+@pytest.mark.parametrize("signum, code, word", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")])
+def test_signal_mid_search_stops_cleanly(tmp_path, signum, code, word):
+    out = tmp_path / "m"
+    # a given grid angle: the planning, not the angle search, is under way within the first seconds; a work
+    # budget it does not finish before the signal comes
+    cmd = [sys.executable, "-m", "aerocover", "plan", str(FIELD), "--out", str(out), "--grid-angle", "0", "--work", "300",
+           "--progress", "always"]
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.PIPE, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    seen = b""
+    start = time.monotonic()
+    # the progress bar shows once planning has run for a second: the searches are under way
+    while b"planning" not in seen and time.monotonic() - start < 60:
+        chunk = os.read(proc.stderr.fileno(), 256)
+        if not chunk:
+            break
+        seen += chunk
+    assert b"planning" in seen, seen.decode(errors="replace")
+    time.sleep(1.5)
+    sent = time.monotonic()
+    proc.send_signal(signum)
+    _, rest = proc.communicate(timeout=60)
+    err = (seen + rest).decode(errors="replace")
+    stopped_in = time.monotonic() - sent
+    assert proc.returncode == code, err
+    assert f"aerocover: {word}; the searches were stopped and nothing was written" in err
+    assert "terminate called" not in err and "Traceback" not in err
+    assert stopped_in < 20  # not the 300 work-seconds asked for
+    assert not out.exists() and not list(tmp_path.glob(".m.*"))
+
+
+def test_thread_budget_holds_every_search_to_it():
+    from ortools.sat.python import cp_model
+
+    from aerocover.stopping import set_threads, solving, threads
+
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers = 8
+    set_threads(1)
+    try:
+        # the searches' own jobs (LNS's windows) run one at a time; CP-SAT keeps its worker count, since its
+        # interleaved search gives the same answer for a given count only
+        assert threads(2) == 1
+        with solving(solver):
+            assert solver.parameters.num_workers == 8
+    finally:
+        set_threads(None)
+    assert threads(2) == 2
