@@ -92,10 +92,12 @@ def _whole(folder):
     return all((folder / name).is_file() and (folder / name).stat().st_size > 0 for name in FILES)
 
 
-def test_batch_gives_the_missions_plan_gives_each_parcel(farm, tmp_path, capsys):
+def test_batch_gives_the_missions_plan_gives_each_parcel(farm, tmp_path, capsys, client):
     path, polys, _ = farm
     out = tmp_path / "batch"
-    code = main(["batch", str(path), "--out", str(out), "--workers", "2", "--id-field", "code", *OPTIONS, "-q"])
+    # on the shared cluster's two worker processes (test_interrupted_batch_keeps_finished_parcels_and_resumes starts
+    # a batch's own with --workers)
+    code = main(["batch", str(path), "--out", str(out), *_on(client), "--id-field", "code", *OPTIONS, "-q"])
     assert code == 0
     rows = _rows(out)
     assert [r["id"] for r in rows] == [f"F{k + 1:03d}" for k in range(FARM)]
