@@ -5,7 +5,7 @@ The command line builds its parser from these names (the choice lists of
 quotes) without loading numpy, shapely or the planners, so that
 ``aerocover --help`` prints at once. The modules that use a name import it
 from here: :mod:`aerocover.cost`, :mod:`aerocover.terrain`,
-:mod:`aerocover.mission.pipeline`, :mod:`aerocover.mission.model` and
+:mod:`aerocover.mission.pipeline` and its stages, :mod:`aerocover.mission.model` and
 :mod:`aerocover.mission.waypoints`. The planners' names are in
 :data:`aerocover.planners.BUILTIN`.
 """
@@ -45,7 +45,7 @@ ENDURANCE_MIN = 20.0
 #: (MAV_MISSION_NO_SPACE, measured in SITL), home included.
 MAX_ITEMS = 650
 
-#: How the route is chosen (:func:`aerocover.mission.pipeline.best_route`) and what is done with the field's holes.
+#: How the route is chosen (:func:`aerocover.mission.choose.best_route`) and what is done with the field's holes.
 PATTERNS = ("auto", "lawnmower", "planner")
 HOLES = ("avoid", "overfly")
 #: Which way the camera faces: held on the grid's bearing (``CONDITION_YAW`` items), or along the path (the autopilot's default).

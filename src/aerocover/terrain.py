@@ -435,37 +435,6 @@ class TerrainFollowing:
             source.append(i + 1)
         return np.array(out), np.array(source, dtype=np.int64), np.array(z)
 
-    def waypoints(self, wps, takeoff_xy, landing_xy):
-        """``wps`` (:class:`~aerocover.mission.waypoints.Waypoints`) with the terrain's waypoints added.
-
-        The legs from the take-off point and to the landing point included;
-        added waypoints have cell :data:`~aerocover.mission.waypoints.TERRAIN`
-        and no camera action, and a photo run goes on across them (the
-        camera shoots by distance, whatever the waypoints).
-        """
-        from .mission.waypoints import NONE, TERRAIN, Waypoints
-
-        pts = np.vstack([np.asarray(takeoff_xy, dtype=float).reshape(1, 2), wps.xy.reshape(-1, 2),
-                         np.asarray(landing_xy, dtype=float).reshape(1, 2)])
-        flown, source = self.polyline(pts)
-        flown, source = flown[1:-1], source[1:-1]
-        if len(flown) == len(wps):
-            return wps
-        added = source < 0
-        idx = np.where(added, 0, source - 1)
-        cells = np.where(added, TERRAIN, wps.cells[idx]).astype(np.int64)
-        action = np.where(added, NONE, wps.action[idx]).astype(np.int8)
-        step = np.where(added, 0.0, wps.step_m[idx])
-        # each new leg belongs to the old leg that starts at the last old waypoint before it
-        last_old = np.maximum.accumulate(np.where(added, -1, source - 1))
-        k = len(wps)
-        jump = np.zeros(max(len(flown) - 1, 0), dtype=bool)
-        if len(wps.jump):
-            o = last_old[:-1]
-            inside = (o >= 0) & (o < k - 1)
-            jump[inside] = wps.jump[o[inside]]
-        return Waypoints(flown, cells, action, step, jump, wps.shots, wps.shots_xy, wps.style, wps.held)
-
     def clearance(self, points, amsl) -> tuple[float, float]:
         """Least and greatest height above the ground along a flown polyline, sampled every ``step_m``."""
         pts = np.asarray(points, dtype=float).reshape(-1, 2)

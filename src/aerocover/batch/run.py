@@ -27,7 +27,7 @@ from typing import Callable, Iterable
 
 from ..errors import InputError
 from ..io import BATCH_MANIFEST, MANIFEST, AtomicDir, OutputFolder, check_path, write_text_atomic
-from ..mission.pipeline import OUTPUTS
+from ..options import OUTPUTS
 from .parcels import Parcel
 from .task import RECORD, Job, done_before, failed_row, plan_parcel
 

@@ -149,7 +149,7 @@ _LOCK = threading.Lock()
 #: What every parcel's planning imports, loaded once by the fork server rather than in each parcel's process
 #: (two to three seconds a parcel otherwise, more than the planning of a small parcel takes); the planners too.
 PRELOAD = ("aerocover.batch.task", "aerocover.mission.pipeline", "aerocover.bounds", "aerocover.views", "aerocover.fleet",
-           "aerocover.mission.qgc", "aerocover.mission.wpl")
+           "aerocover.mission.export.qgc", "aerocover.mission.export.wpl")
 
 
 def _context():
@@ -266,7 +266,8 @@ def _row(parcel, s: dict, seconds: float) -> dict:
 def _grid_row(parcel, field, job: Job, t0: float) -> dict:
     """A dry run: the parcel read and gridded as planning would, nothing planned or written."""
     from ..cost import make_flight
-    from ..mission.pipeline import lay_grid, survey_for
+    from ..mission.choose import lay_grid
+    from ..mission.points import survey_for
 
     k = job.plan_kwargs
     surv = survey_for(k.get("camera", "phantom4rtk"), k.get("altitude_m"), k.get("gsd_cm"), k.get("front_overlap", 75.0),

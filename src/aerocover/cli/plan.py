@@ -298,7 +298,7 @@ def ground_station_options(args: argparse.Namespace, formats: list[str]) -> dict
     """What DJI's ground stations need of the plan, checked before planning: the waypoints their files hold
     (cut into sorties with ``--split``), and the speeds they fly."""
     if "dji" in formats or "litchi" in formats:
-        from ..mission import dji, litchi
+        from ..mission.export import dji, litchi
 
         lo, hi = dji.SPEED_RANGE_M_S
         if "dji" in formats and not lo <= args.speed <= hi:
@@ -306,7 +306,7 @@ def ground_station_options(args: argparse.Namespace, formats: list[str]) -> dict
         if "litchi" in formats and not 0 < args.speed <= litchi.MAX_SPEED_M_S:
             raise InputError(f"--format litchi: Litchi flies waypoint missions at up to {litchi.MAX_SPEED_M_S:g} m/s,"
                              f" not --speed {args.speed:g}")
-    from ..mission.pipeline import waypoint_limit
+    from ..mission.export.write import waypoint_limit
 
     limit = waypoint_limit(formats)
     return {"waypoint_limit": limit} if limit is not None else {}
@@ -317,7 +317,7 @@ def run(args: argparse.Namespace) -> int:
     from ..field import read_field
     from ..io import MANIFEST, FolderLock, OutputFolder, check_path, refuse_inputs
     from ..mission import parse_formats, plan_field, summary_text, write_outputs
-    from ..mission.pipeline import field_identity
+    from ..mission.export.write import field_identity
 
     formats = parse_formats(args.format, args.camera)
     show = args.progress == "always" or (args.progress == "auto" and sys.stderr.isatty() and not args.quiet)

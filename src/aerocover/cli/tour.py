@@ -82,7 +82,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..mission.pipeline import parse_point
+    from ..mission.points import parse_point
     from ..tour import plan_tour, summary_text, write_tour
     from ..tour.report import REPORTS, tour_identity
     from ..tour.route import ITERATIONS

@@ -14,7 +14,7 @@
    :func:`aerocover.mission.route.plan_route`, so a part with dead-end
    cells still gets a flight (with transit cells), and the split is
    balanced on those flights' times;
-4. one :class:`~aerocover.mission.pipeline.FieldPlan` per vehicle, which the
+4. one :class:`~aerocover.mission.plan.FieldPlan` per vehicle, which the
    single-vehicle exporters write to ``uav1/``, ``uav2/`` ... .
 
 :func:`write_fleet_outputs` writes those folders, a ``map.png`` with one
@@ -53,39 +53,15 @@ from ..field import Field
 from ..field.gridding import AngleChoice, Coverage, FieldGrid, coverage
 from ..io import AtomicDir, OutputFolder, check_input_file, write_text_atomic, write_with_atomic
 from ..mission.model import TRIGGERS
-from ..mission.pipeline import (
-    ENDURANCE_MIN,
-    HEADINGS,
-    HOLES,
-    MAX_CELLS,
-    MIN_VIEWS,
-    MAX_ITEMS,
-    PATTERNS,
-    MAX_POINT_DISTANCE_M,
-    OUTPUTS,
-    FieldPlan,
-    check_choice,
-    check_max_items,
-    check_min_views,
-    check_near,
-    default_point,
-    endurance_seconds,
-    fastest,
-    field_for,
-    follow_dem,
-    lay_grid,
-    make_field_plan,
-    mission_views,
-    mower_candidates,
-    no_fly_zones,
-    field_identity,
-    parse_formats,
-    parse_point,
-    survey_for,
-    views_lines,
-    views_warnings,
-    write_plan_files,
-)
+from ..mission.assemble import make_field_plan, mission_views, no_fly_zones, views_warnings
+from ..mission.choose import fastest, lay_grid, mower_candidates
+from ..mission.export.write import field_identity, parse_formats, write_plan_files
+from ..mission.ground import follow_dem
+from ..mission.plan import FieldPlan
+from ..mission.points import (MAX_POINT_DISTANCE_M, check_choice, check_max_items, check_min_views, check_near,
+                              default_point, endurance_seconds, field_for, parse_point, survey_for)
+from ..mission.report import views_lines
+from ..options import ENDURANCE_MIN, HEADINGS, HOLES, MAX_CELLS, MAX_ITEMS, MIN_VIEWS, OUTPUTS, PATTERNS
 from ..mission.replay import Photos
 from ..views import Samples, ViewStats, view_stats
 from ..mission.route import plan_route

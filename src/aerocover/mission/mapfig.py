@@ -20,7 +20,7 @@ from ..io import png_metadata
 from .waypoints import DETOUR, TERRAIN, flown_turns
 
 if TYPE_CHECKING:
-    from .pipeline import FieldPlan
+    from .plan import FieldPlan
 
 
 def _nice(length: float) -> float:

@@ -65,21 +65,32 @@ photos (18,000 cut points) in 1.1 to 1.3 s; 3,000 compact waypoints with
 Vertical flight (:func:`vertical_time`) is at constant speed: WPNAV_SPEED_UP
 up, WPNAV_SPEED_DN down to LAND_ALT_LOW, LAND_SPEED for the last metres;
 acceleration is not counted.
+
+What a plan does with it (:func:`cut_sorties`): one sortie, unless a
+battery or the items say otherwise; where a DEM is followed, each sortie's
+new legs get the waypoints the ground needs, and the mission is cut again
+within tighter limits where that takes a sortie over them
+(:func:`follow_sorties`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
 
 from ..errors import InputError
 from .detour import MARGIN_M, Zones, add_detours
+from .ground import terrain_waypoints
 from .waypoints import FIXED_ITEMS, NONE, RUN_END, RUN_RESUME, RUN_START, SHOT, Waypoints, item_count
 
-__all__ = ["Sortie", "plan_sorties", "vertical_time"]
+if TYPE_CHECKING:
+    from ..terrain import TerrainFollowing
+
+__all__ = ["Sortie", "cut_sorties", "follow_sorties", "mission_seconds", "plan_sorties", "sorties_seconds", "vertical_time"]
 
 #: Seconds of slack in the window of cuts the programme looks at (the whole flight's clock against a sortie's).
 _WINDOW_SLACK_S = 60.0
@@ -640,3 +651,72 @@ def plan_sorties(wps: Waypoints, takeoff_xy, landing_xy, flight, *, altitude_m: 
         for a, b in bad:  # the estimate was a little short: rule the sortie out, try again
             plan.ban(a, b)
     raise InputError("could not find sorties that fit: the flight model's times are not additive enough")  # pragma: no cover
+
+
+def mission_seconds(wps: Waypoints, takeoff_m: np.ndarray, landing_m: np.ndarray, flight) -> float:
+    """Flight time of a mission from the take-off point through ``wps`` to the landing point."""
+    return float(flight.time(np.vstack([takeoff_m, wps.xy, landing_m])))
+
+
+def cut_sorties(wps: Waypoints, takeoff_m: np.ndarray, landing_m: np.ndarray, flight, *, altitude_m: float,
+                endurance_s: float | None, max_items: int | None, split: bool = False, zones=(),
+                max_waypoints: int | None = None) -> tuple[Sortie, ...]:
+    """The sorties a mission is flown in (:func:`~.sorties.plan_sorties`): one, unless a battery or the items say otherwise.
+
+    Over the endurance, every sortie is kept within the items (and the
+    waypoints of ``max_waypoints``) too; within it, a mission over them is
+    cut only where asked (``split``), and otherwise left whole for
+    :func:`~.assemble.check_items` and :func:`~.assemble.check_waypoints` to refuse.
+    """
+    def cut(limit_items, limit_waypoints):
+        return tuple(plan_sorties(wps, takeoff_m, landing_m, flight, altitude_m=altitude_m, endurance_s=endurance_s,
+                                  max_items=limit_items, holes=zones, max_waypoints=limit_waypoints))
+
+    sorties = cut(max_items, max_waypoints) if split else cut(None, None)
+    over = ((max_items is not None and max(s.items for s in sorties) > max_items)
+            or (max_waypoints is not None and max(len(s.waypoints) for s in sorties) > max_waypoints))
+    if len(sorties) > 1 and not split and over:
+        sorties = cut(max_items, max_waypoints)
+    return sorties
+
+
+def follow_sorties(wps: Waypoints, takeoff_m: np.ndarray, landing_m: np.ndarray, flight, terrain: TerrainFollowing | None,
+                   *, altitude_m: float, endurance_s: float | None, max_items: int | None, split: bool = False,
+                   zones=(), max_waypoints: int | None = None) -> tuple[Sortie, ...]:
+    """:func:`cut_sorties`, and where a DEM is followed each sortie's own legs adjusted to the ground.
+
+    A sortie's legs from the take-off point and to the landing point, and
+    the legs beside a cut inside a leg, are new: the ground under them gets
+    its waypoints too (the legs the whole mission already flies need none
+    more). Where that takes a sortie over the endurance or the items, the
+    mission is cut again within limits tightened by the excess.
+    """
+    limit_s, limit_items, limit_w = endurance_s, max_items, max_waypoints
+    for _ in range(6):
+        sorties = cut_sorties(wps, takeoff_m, landing_m, flight, altitude_m=altitude_m, endurance_s=limit_s,
+                              max_items=limit_items, split=split, zones=zones, max_waypoints=limit_w)
+        if terrain is None or len(sorties) == 1:
+            return sorties
+        followed = []
+        for sw in sorties:
+            w = terrain_waypoints(terrain, sw.waypoints, takeoff_m, landing_m)
+            t = vertical_time(altitude_m) + flight.time(np.vstack([takeoff_m, w.xy, landing_m]))
+            followed.append(replace(sw, waypoints=w, time_s=t, items=item_count(w.action, w.held)))
+        over_s = max(sw.time_s for sw in followed) - endurance_s if endurance_s is not None else 0.0
+        over_items = max(sw.items for sw in followed) - max_items if max_items is not None else 0
+        over_w = max(len(sw.waypoints) for sw in followed) - max_waypoints if max_waypoints is not None else 0
+        if over_s <= 1e-9 and over_items <= 0 and over_w <= 0:
+            break
+        if over_s > 1e-9:
+            limit_s = limit_s - over_s - 1.0
+        if over_items > 0:
+            limit_items = limit_items - over_items
+        if over_w > 0:
+            limit_w = max(limit_w - over_w, 2)
+    return tuple(followed)
+
+
+def sorties_seconds(sorties, takeoff_m: np.ndarray, landing_m: np.ndarray, flight) -> float:
+    """Horizontal flight time of every sortie, from the take-off point to the landing point each."""
+    return float(sum(flight.time(np.vstack([takeoff_m, s.waypoints.xy, landing_m])) for s in sorties))
+

@@ -19,7 +19,7 @@ waypoints' distances to the base measured: the router's times are upper
 bounds, and this is the check that the battery, the autopilot's store and
 line of sight are kept.
 
-What the exporters read is a :class:`~aerocover.mission.pipeline.FieldPlan`;
+What the exporters read is a :class:`~aerocover.mission.plan.FieldPlan`;
 a sortie of several parcels is one over their joined grids
 (:class:`JoinedGrid`, :class:`SortiePlan`), so that every format ``plan``
 writes is written for it by the same code.
@@ -36,7 +36,8 @@ from shapely.geometry import MultiPolygon
 from ..field import Field
 from ..field.gridding import FieldGrid
 from ..mission.model import Mission
-from ..mission.pipeline import FieldPlan, mission_from
+from ..mission.assemble import mission_from
+from ..mission.plan import FieldPlan
 from ..mission.route import Route
 from ..mission.sorties import Sortie, vertical_time
 from ..mission.waypoints import DETOUR, TRANSIT, Waypoints

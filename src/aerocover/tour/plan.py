@@ -26,7 +26,10 @@ from typing import Callable
 import numpy as np
 
 from ..errors import InputError
-from ..mission.pipeline import FieldPlan, make_field_plan, parse_point, sortie_plan as plan_sortie
+from ..mission.assemble import make_field_plan
+from ..mission.export.write import sortie_plan as plan_sortie
+from ..mission.plan import FieldPlan
+from ..mission.points import parse_point
 from ..mission.replay import Photos, replay
 from ..views import count_views, field_samples, view_stats
 from .assemble import Leg, TourSortie, assemble, fixed_sortie, sortie_plan

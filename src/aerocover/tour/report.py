@@ -1,7 +1,7 @@
 """A tour's files: one folder per sortie, ``tour.csv``, ``tour.json``, ``map.png`` and ``index.html``.
 
 ``DIR/sortieK/`` holds sortie K's mission in every format ``plan`` writes
-(:func:`~aerocover.mission.pipeline.write_plan_files`, the same code):
+(:func:`~aerocover.mission.export.write.write_plan_files`, the same code):
 ``mission.plan``, ``mission.waypoints``, ``mission.kml``,
 ``mission.geojson``, ``waypoints.csv``, ``map.png`` and ``summary.json``, and
 for a camera whose drone flies them DJI's ``mission.kmz`` and Litchi's
@@ -33,7 +33,8 @@ from typing import Iterable
 import numpy as np
 
 from ..io import AtomicDir, OutputFolder, png_metadata, write_text_atomic, write_with_atomic
-from ..mission.pipeline import OUTPUTS, parse_formats, write_plan_files
+from ..mission.export.write import parse_formats, write_plan_files
+from ..options import OUTPUTS
 from .plan import Tour, sortie_row
 
 __all__ = ["REPORTS", "COLUMNS", "tour_identity", "write_tour", "summary_text"]
@@ -63,7 +64,7 @@ def write_tour(tour: Tour, out: str | os.PathLike, formats: Iterable[str] | str 
                overwrite: bool = False, inputs: Iterable[str | os.PathLike] = ()) -> list[Path]:
     """Write every sortie's files and the tour's own to ``out``: all of them or, if anything fails, none.
 
-    ``formats`` as ``plan``'s (:func:`~aerocover.mission.pipeline.parse_formats`): ``all`` includes DJI's
+    ``formats`` as ``plan``'s (:func:`~aerocover.mission.export.write.parse_formats`): ``all`` includes DJI's
     ``mission.kmz`` and Litchi's ``mission.litchi.csv`` where the camera's drone flies them.
     """
     fmts = parse_formats(formats, tour.setup.survey.camera)

@@ -11,8 +11,8 @@ picks one per parcel (a mutually exclusive client group), so that the
 transit from one parcel leads into the next one's nearest corner.
 
 The options are the ones ``aerocover plan`` chooses from when it flies the
-parcel alone from the base (:func:`aerocover.mission.pipeline.route_candidates`,
-on the grid whose angle and offset :func:`~aerocover.mission.pipeline.lay_grid`
+parcel alone from the base (:func:`aerocover.mission.choose.route_candidates`,
+on the grid whose angle and offset :func:`~aerocover.mission.choose.lay_grid`
 chooses for the flight from the base and back): the lawnmower from each of
 its four corners, the planner's coverage paths and the same paths flown
 backwards. Each is timed with the flight model every mission is timed with
@@ -41,9 +41,11 @@ from ..cost import CostModel, make_flight
 from ..errors import InputError
 from ..field.gridding import AngleChoice, FieldGrid
 from ..mission.detour import add_detours
-from ..mission.pipeline import (CELL_RULES, HEADINGS, HOLES, MAX_CELLS, MAX_ITEMS, MIN_VIEWS, PATTERNS, check_choice,
-                                check_max_items, check_min_views, cut_sorties, fastest, flown_waypoints, grid_heading,
-                                lay_grid, mission_waypoints, no_fly_zones, route_candidates, survey_for)
+from ..mission.assemble import flown_waypoints, grid_heading, mission_waypoints, no_fly_zones
+from ..mission.choose import fastest, lay_grid, route_candidates
+from ..mission.points import check_choice, check_max_items, check_min_views, survey_for
+from ..mission.sorties import cut_sorties
+from ..options import CELL_RULES, HEADINGS, HOLES, MAX_CELLS, MAX_ITEMS, MIN_VIEWS, PATTERNS
 from ..mission.model import TRIGGERS
 from ..mission.route import Route, Segment
 from ..mission.sorties import Sortie, plan_sorties, vertical_time
@@ -178,7 +180,7 @@ class Setup:
 
     @property
     def batteries(self) -> dict:
-        """The keywords of :func:`~aerocover.mission.pipeline.cut_sorties` for a battery of the tour."""
+        """The keywords of :func:`~aerocover.mission.sorties.cut_sorties` for a battery of the tour."""
         return dict(altitude_m=self.survey.altitude_m, endurance_s=self.usable_s, max_items=self.max_items, split=True,
                     max_waypoints=self.max_waypoints)
 
@@ -209,7 +211,7 @@ def make_setup(base: Base, *, endurance_min: float = 20.0, reserve_min: float = 
     work, the time limit is a cap), so that the same layer, options and
     seed give the same tour on any machine.
     ``waypoint_limit``: that of the ground stations' files written
-    (:func:`~aerocover.mission.pipeline.waypoint_limit`), kept by every sortie.
+    (:func:`~aerocover.mission.export.write.waypoint_limit`), kept by every sortie.
     ``ignored`` takes the keywords of ``plan`` a tour has no use for
     (``split_missions``: a tour always cuts by items too; ``exclude`` and
     ``repair``: the parcels are read with them).

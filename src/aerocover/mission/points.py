@@ -1,0 +1,145 @@
+"""The inputs of a plan, checked before any planning: the take-off and landing points, the camera and survey, the field, the limits.
+
+Each check refuses a bad value in one line (:class:`~aerocover.errors.InputError`), saying what to give instead;
+a point given LAT,LON instead of LON,LAT is recognised as such.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import Iterable
+
+import numpy as np
+from shapely.geometry import Point
+
+from ..camera import Camera, Survey, camera_from_arg, check_altitude, survey
+from ..errors import InputError
+from ..field import Field, read_field
+
+#: Farthest a take-off or landing point may be from the field, metres.
+MAX_POINT_DISTANCE_M = 3000.0
+
+
+def parse_point(value, what: str) -> tuple[float, float] | None:
+    if value is None:
+        return None
+    if isinstance(value, str):
+        parts = value.split(",")
+        if len(parts) != 2:
+            raise InputError(f"{what} must be LON,LAT, not {value!r}")
+        try:
+            value = (float(parts[0]), float(parts[1]))
+        except ValueError:
+            raise InputError(f"{what} must be two numbers LON,LAT, not {value!r}") from None
+    lon, lat = float(value[0]), float(value[1])
+    if not (math.isfinite(lon) and math.isfinite(lat) and -180 <= lon <= 180 and -90 <= lat <= 90):
+        hint = " (latitude and longitude swapped? the order is LON,LAT)" if abs(lat) > 90 and abs(lon) <= 90 else ""
+        raise InputError(f"{what} {lon}, {lat} is not a lon/lat in range{hint}")
+    return lon, lat
+
+
+def check_near(field: Field, xy: np.ndarray, what: str, limit: float) -> None:
+    """Refuse a point (metres) farther than ``limit`` from the field, saying so when it was given LAT,LON."""
+    d = float(field.outline.distance(Point(*xy)))
+    if d <= limit:
+        return
+    lon, lat = (float(v) for v in field.projection.inverse(xy[0], xy[1]))
+    swapped = np.array([float(v) for v in field.projection.forward(lat, lon)]) if abs(lon) <= 90 else None
+    if swapped is not None and np.isfinite(swapped).all() and field.outline.distance(Point(*swapped)) <= limit:
+        raise InputError(
+            f"{what} point {lon:.6f},{lat:.6f} is {d / 1000:.1f} km from the field, but {lat:.6f},{lon:.6f} is near it:"
+            " latitude and longitude given the wrong way round (the order is LON,LAT)"
+        )
+    raise InputError(
+        f"{what} point is {d / 1000:.1f} km from the field, more than {limit / 1000:g} km (lat/lon swapped? the order is LON,LAT)"
+    )
+
+
+def default_point(field: Field) -> tuple[np.ndarray, str]:
+    """The outer-boundary vertex nearest to the field's centroid (metres), and a note."""
+    verts = field.boundary_vertices_m()
+    c = np.array(field.utm.centroid.coords[0])
+    k = int(np.argmin(np.hypot(*(verts - c).T)))
+    return verts[k], "take-off and landing at the field's boundary vertex nearest to its centroid (none given)"
+
+
+def mission_ends(fld: Field, tk: tuple[float, float] | None, ld: tuple[float, float] | None,
+                 max_distance_m: float = MAX_POINT_DISTANCE_M):
+    """The take-off and landing points: as given (lon/lat of :func:`parse_point`, or ``None``), in metres, and a
+    note of where they came from.
+
+    Neither given: both at the field's boundary vertex nearest to its centroid (:func:`default_point`); one
+    given: both there. Each is refused farther than ``max_distance_m`` from the field (:func:`check_near`).
+    Returns ``(takeoff, landing, takeoff_m, landing_m, note)``.
+    """
+    proj = fld.projection
+    note = "take-off and landing points as given"
+    if tk is None and ld is None:
+        tk_m, note = default_point(fld)
+        ld_m = tk_m
+    else:
+        if tk is None or ld is None:
+            given = tk or ld
+            tk, ld = tk or given, ld or given
+            note = "take-off and landing at the one point given"
+        tk_m = np.array([float(v[0]) for v in proj.forward([tk[0]], [tk[1]])])
+        ld_m = np.array([float(v[0]) for v in proj.forward([ld[0]], [ld[1]])])
+    check_near(fld, tk_m, "the take-off", max_distance_m)
+    check_near(fld, ld_m, "the landing", max_distance_m)
+    return tk, ld, tk_m, ld_m, note
+
+
+def endurance_seconds(endurance_min: float | None) -> float | None:
+    """Seconds of usable flight per battery from ``--endurance`` minutes, checked (``None``: no limit)."""
+    if endurance_min is None:
+        return None
+    if isinstance(endurance_min, bool) or not (isinstance(endurance_min, (int, float)) and math.isfinite(endurance_min)
+                                              and endurance_min > 0):
+        raise InputError(f"--endurance must be positive minutes, not {endurance_min!r}")
+    return float(endurance_min) * 60.0
+
+
+def check_choice(value: str, choices: tuple[str, ...], what: str) -> None:
+    if value not in choices:
+        raise InputError(f"{what} must be one of {', '.join(choices)}, not {value!r}")
+
+
+def check_max_items(max_items: int | None) -> None:
+    if max_items is not None and (not isinstance(max_items, int) or isinstance(max_items, bool) or max_items < 8):
+        raise InputError(f"--max-items must be a whole number of at least 8, not {max_items!r}")
+
+
+def check_min_views(min_views) -> None:
+    if isinstance(min_views, bool) or not isinstance(min_views, (int, np.integer)) or not 1 <= min_views <= 100:
+        raise InputError(f"--min-views must be a whole number of photos from 1 to 100, not {min_views!r}")
+
+
+def check_geoid_height(value: float | None) -> None:
+    """The geoid's height above the ellipsoid, metres: EGM96 spans -107 to +86 m."""
+    if value is None:
+        return
+    if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and -110 <= value <= 90):
+        raise InputError(f"--geoid-height must be the geoid's height above the WGS84 ellipsoid, -110 to 90 m, not {value!r}")
+
+
+def survey_for(camera: Camera | str, altitude_m: float | None, gsd_cm: float | None, front_overlap: float,
+               side_overlap: float, allow_high: bool = False) -> Survey:
+    """The survey geometry of :func:`~aerocover.mission.plan_field` (default altitude 60 m), checked."""
+    cam = camera if isinstance(camera, Camera) else camera_from_arg(str(camera))
+    if altitude_m is None and gsd_cm is None:
+        altitude_m = 60.0
+    surv = survey(cam, altitude_m=altitude_m, gsd_cm=gsd_cm, front_overlap=front_overlap, side_overlap=side_overlap)
+    check_altitude(surv, allow_high=allow_high)
+    return surv
+
+
+def field_for(field: Field | str | os.PathLike, surv: Survey, *, exclude: Iterable[str | os.PathLike] = (),
+              repair: bool = False) -> Field:
+    """The field of :func:`~aerocover.mission.plan_field`, read if need be.
+
+    A field smaller than one photo is planned all the same: its photos
+    overlap as asked (a warning says so).
+    """
+    return field if isinstance(field, Field) else read_field(field, exclude=exclude, repair=repair)
+
