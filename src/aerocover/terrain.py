@@ -56,7 +56,7 @@ import numpy as np
 import shapely
 
 from .errors import InputError
-from .options import FRAMES, TOLERANCE_M
+from .options import FRAMES, MIN_TOLERANCE_M, TOLERANCE_M, check_terrain  # noqa: F401 - MIN_TOLERANCE_M by its old path
 
 __all__ = ["Terrain", "TerrainFollowing", "TerrainFlight", "read_dem", "FRAMES", "SPEED_UP", "SPEED_DOWN"]
 
@@ -66,9 +66,6 @@ SPEED_DOWN = 1.5
 
 #: Metres between the samples of a leg's ground profile, at most.
 PROFILE_STEP_M = 1.0
-
-#: Least tolerance between the flight and the height asked above the ground, metres.
-MIN_TOLERANCE_M = 0.5
 
 #: Elevations outside this range are taken for an undeclared nodata value (SRTM's -32768, say).
 PLAUSIBLE_M = (-500.0, 9000.0)
@@ -476,22 +473,15 @@ def _split(t: np.ndarray, g: np.ndarray, za: float, zb: float, h: float, lo: flo
 
 
 def check_following(height_m: float, tolerance_m, min_clearance_m, frame: str) -> None:
-    """Refuse a tolerance, clearance or frame that cannot work, in one line naming the option."""
-    if frame not in FRAMES:
-        raise InputError(f"--altitude-frame must be one of {', '.join(FRAMES)}, not {frame!r}")
-    if isinstance(tolerance_m, bool) or not isinstance(tolerance_m, (int, float)) or not math.isfinite(tolerance_m) \
-            or tolerance_m < MIN_TOLERANCE_M:
-        raise InputError(f"--terrain-tolerance must be at least {MIN_TOLERANCE_M:g} m, not {tolerance_m!r}")
+    """Refuse a tolerance, clearance or frame that cannot work, in one line naming the option: each on its own
+    (:func:`aerocover.options.check_terrain`), then against the height above the ground."""
+    check_terrain(tolerance_m, min_clearance_m, frame)
     if tolerance_m >= height_m:
         raise InputError(f"--terrain-tolerance {tolerance_m:g} m must be less than the height above the ground, {height_m:g} m")
-    if min_clearance_m is not None:
-        if isinstance(min_clearance_m, bool) or not isinstance(min_clearance_m, (int, float)) \
-                or not math.isfinite(min_clearance_m) or min_clearance_m <= 0:
-            raise InputError(f"--min-clearance must be positive metres, not {min_clearance_m!r}")
-        if min_clearance_m >= height_m:
-            raise InputError(
-                f"--min-clearance {min_clearance_m:g} m must be less than the height above the ground, {height_m:g} m"
-            )
+    if min_clearance_m is not None and min_clearance_m >= height_m:
+        raise InputError(
+            f"--min-clearance {min_clearance_m:g} m must be less than the height above the ground, {height_m:g} m"
+        )
 
 
 # ------------------------------------------------------------------ timing

@@ -214,6 +214,14 @@ def _line(e: Exception) -> str:
     return f"{e.__class__.__name__}: {str(e).splitlines()[0] if str(e) else ''}".rstrip(": ")
 
 
+def job_options(job: Job):
+    """The :class:`~aerocover.options.PlanOptions` and :class:`~aerocover.options.TerrainOptions` of every parcel, from
+    the keywords the batch's fingerprint is taken of (the parcel's field is given, not read: no ``exclude``)."""
+    from ..options import plan_options
+
+    return plan_options(None, None, {k: v for k, v in job.plan_kwargs.items() if k not in ("repair", "exclude", "dem_sha256")})
+
+
 def _plan_and_write(parcel, job: Job, t0: float) -> dict:
     from ..field import from_geometry
     from ..mission import plan_field, write_outputs
@@ -224,8 +232,8 @@ def _plan_and_write(parcel, job: Job, t0: float) -> dict:
                           repair=bool(job.plan_kwargs.get("repair")))
     if job.dry_run:
         return _grid_row(parcel, field, job, t0)
-    kwargs = {k: v for k, v in job.plan_kwargs.items() if k not in ("repair", "exclude", "dem_sha256")}
-    plan = plan_field(field, takeoff=parcel.takeoff, landing=parcel.landing, **kwargs)
+    options, terrain = job_options(job)
+    plan = plan_field(field, options, takeoff=parcel.takeoff, landing=parcel.landing, terrain=terrain)
     folder = Path(job.out) / parcel.id
     faults = folder_faults(folder) if (folder / RECORD).is_file() else []
     kept = set_aside(folder) if folder.is_dir() else []
@@ -269,11 +277,9 @@ def _grid_row(parcel, field, job: Job, t0: float) -> dict:
     from ..mission.choose import lay_grid
     from ..mission.points import survey_for
 
-    k = job.plan_kwargs
-    surv = survey_for(k.get("camera", "phantom4rtk"), k.get("altitude_m"), k.get("gsd_cm"), k.get("front_overlap", 75.0),
-                      k.get("side_overlap", 70.0), k.get("allow_high", False))
-    flight = make_flight(k.get("flight_model", "arducopter"), k.get("speed", 5.0), k.get("accel"))
-    fg, _ = lay_grid(field, surv, k.get("grid_angle", "auto"), flight, connectivity=k.get("connectivity", 8),
-                     max_cells=k.get("max_cells", 5000), cells=k.get("cells", "photos"))
+    o, _ = job_options(job)
+    surv = survey_for(o.camera, o.altitude_m, o.gsd_cm, o.front_overlap, o.side_overlap, o.allow_high)
+    flight = make_flight(o.flight_model, o.speed, o.accel)
+    fg, _ = lay_grid(field, surv, o.grid_angle, flight, connectivity=o.connectivity, max_cells=o.max_cells, cells=o.cells)
     return {"id": parcel.id, "number": parcel.number, "name": parcel.name, "status": "gridded",
             "area_ha": round(field.area_ha, 4), "cells": fg.n, "seconds": round(time.perf_counter() - t0, 2), "error": ""}

@@ -98,12 +98,7 @@ def run(args: argparse.Namespace) -> int:
     check_limits(args)
     if args.parcel_timeout is not None and not args.parcel_timeout > 0:
         raise InputError("--parcel-timeout must be positive seconds")
-    args.exclude = []
-    kwargs = survey_options(args, None)
-    kwargs.pop("callback", None)
-    kwargs.pop("exclude", None)
-    kwargs.update(dem_options(args))
-    kwargs.update(ground_station_options(args, formats))
+    kwargs = job_keywords(args, formats)
     timeout = args.parcel_timeout or (3 * float(args.time_limit) + 60.0 if args.time_limit else PARCEL_TIMEOUT_S)
     parcels_options = dict(layer=args.layer, where=args.where, id_field=args.id_field, takeoff_fields=args.takeoff_fields,
                            landing_fields=args.landing_fields, crs=args.crs, limit=args.limit)
@@ -149,6 +144,19 @@ def run(args: argparse.Namespace) -> int:
                 print(f"  failed  {r['id']}: {r.get('error')}")
         print(f"  files   batch.csv, batch.json{'' if args.dry_run else ', overview.png, index.html'} and one folder per parcel in {args.out}")
     return SOME_FAILED if result.failed else 0
+
+
+def job_keywords(args: argparse.Namespace, formats: list[str]) -> dict:
+    """The planning options of every parcel by name, as the batch takes its fingerprint of them
+    (:func:`~aerocover.batch.options_sha`): a change of their names or values would plan every parcel again.
+    The workers make :class:`~aerocover.options.PlanOptions` of them (:func:`~aerocover.batch.task.job_options`)."""
+    args.exclude = []
+    kwargs = survey_options(args, None)
+    kwargs.pop("callback", None)
+    kwargs.pop("exclude", None)
+    kwargs.update(dem_options(args))
+    kwargs.update(ground_station_options(args, formats))
+    return kwargs
 
 
 def dem_options(args: argparse.Namespace) -> dict:

@@ -255,6 +255,16 @@ def survey_options(args: argparse.Namespace, progress: "Progress | None") -> dic
     )
 
 
+def plan_options(args: argparse.Namespace, terrain: dict | None = None, extra: dict | None = None):
+    """The :class:`~aerocover.options.PlanOptions` of the options (:func:`survey_options`, and ``extra``), and the
+    :class:`~aerocover.options.TerrainOptions` of ``terrain`` (:func:`terrain_options`), checked."""
+    from ..options import plan_options as make
+
+    keywords = survey_options(args, None)
+    del keywords["callback"]
+    return make(None, None, {**keywords, **(extra or {}), **(terrain or {})})
+
+
 def terrain_options(args: argparse.Namespace) -> dict:
     """The keyword arguments of terrain following, from ``--dem`` and the options that need it."""
     given = [name for name, value in (("--terrain-tolerance", args.terrain_tolerance), ("--min-clearance", args.min_clearance),
@@ -336,9 +346,9 @@ def run(args: argparse.Namespace) -> int:
         OutputFolder(args.out, field_identity(args.field), overwrite=args.overwrite, inputs=args.inputs).check(names)
         if fleet:
             return run_fleet_plan(args, formats, progress, terrain)
-        kwargs = survey_options(args, progress)
-        kwargs.update(ground_station_options(args, formats))
-        plan = with_progress(progress, plan_field, args.field, takeoff=args.takeoff, landing=args.landing, **kwargs, **terrain)
+        options, following = plan_options(args, terrain, ground_station_options(args, formats))
+        plan = with_progress(progress, plan_field, args.field, options, takeoff=args.takeoff, landing=args.landing,
+                             terrain=following, callback=progress.callback if progress else None)
         write_outputs(plan, args.out, formats, geofence=args.geofence, overwrite=args.overwrite, inputs=args.inputs)
     if args.json:
         json.dump(plan.summary(), sys.stdout, indent=1)

@@ -35,11 +35,13 @@ def run_fleet_plan(args: argparse.Namespace, formats: list[str], progress=None, 
     if args.takeoff or args.landing:
         raise InputError("with --uav or --fleet every vehicle has its own take-off and landing; drop --takeoff/--landing")
     vehicles = read_fleet_file(args.fleet) if args.fleet else tuple(parse_uav(u, i + 1) for i, u in enumerate(args.uav))
-    from .plan import Progress, survey_options, with_progress
+    from .plan import Progress, plan_options, with_progress
 
     if progress is not None:
         progress = Progress(None)  # many planner runs: show the time spent, not one run's limit
-    plan = with_progress(progress, plan_fleet_field, args.field, vehicles, **survey_options(args, progress), **(terrain or {}))
+    options, following = plan_options(args, terrain)
+    plan = with_progress(progress, plan_fleet_field, args.field, vehicles, options, terrain=following,
+                         callback=progress.callback if progress else None)
     write_fleet_outputs(plan, args.out, formats, geofence=args.geofence, overwrite=args.overwrite,
                         inputs=getattr(args, "inputs", ()))
     if args.json:

@@ -46,28 +46,25 @@ from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 
-from ..camera import Camera, Survey
+from ..camera import Survey
 from ..cost import CostModel, flight_time, make_flight, path_xy
 from ..errors import InputError
 from ..field import Field
 from ..field.gridding import AngleChoice, Coverage, FieldGrid, coverage
 from ..io import AtomicDir, OutputFolder, check_input_file, write_text_atomic, write_with_atomic
-from ..mission.model import TRIGGERS
 from ..mission.assemble import make_field_plan, mission_views, no_fly_zones, views_warnings
 from ..mission.choose import fastest, lay_grid, mower_candidates
 from ..mission.export.write import field_identity, parse_formats, write_plan_files
 from ..mission.ground import follow_dem
 from ..mission.plan import FieldPlan
-from ..mission.points import (MAX_POINT_DISTANCE_M, check_choice, check_max_items, check_min_views, check_near,
-                              default_point, endurance_seconds, field_for, parse_point, survey_for)
-from ..mission.report import views_lines
-from ..options import ENDURANCE_MIN, HEADINGS, HOLES, MAX_CELLS, MAX_ITEMS, MIN_VIEWS, OUTPUTS, PATTERNS
+from ..mission.points import check_near, default_point, field_for, parse_point, survey_for
 from ..mission.replay import Photos
-from ..views import Samples, ViewStats, view_stats
+from ..mission.report import views_lines
 from ..mission.route import plan_route
-from ..mission.waypoints import check_style, flown_turns
+from ..mission.waypoints import flown_turns
+from ..options import OUTPUTS, PlanOptions, TerrainOptions, plan_options
 from ..planners import Stop
-from ..terrain import TOLERANCE_M
+from ..views import Samples, ViewStats, view_stats
 from .model import FleetProblem, make_fleet
 from .plan import FleetParams, _child_seeds, _Planner, search_split
 from .report import split_strings
@@ -317,53 +314,25 @@ def _vehicle_cells(fg: FieldGrid, points: list[tuple[np.ndarray, np.ndarray]]) -
 def plan_fleet_field(
     field: Field | str | os.PathLike,
     vehicles: Sequence[VehicleSpec],
+    options: PlanOptions | None = None,
     *,
-    camera: Camera | str = "phantom4rtk",
-    altitude_m: float | None = None,
-    gsd_cm: float | None = None,
-    front_overlap: float = 75.0,
-    side_overlap: float = 70.0,
-    grid_angle: float | str = "auto",
-    speed: float = 5.0,
-    accel: float | None = None,
-    flight_model: str = "arducopter",
-    planner="auto",
-    seed: int = 0,
-    time_limit: float | None = None,
-    work: float | None = None,
-    max_cells: int = MAX_CELLS,
-    allow_high: bool = False,
-    connectivity: int = 8,
-    trigger: str = "image",
-    waypoints: str = "compact",
-    max_items: int | None = MAX_ITEMS,
-    pattern: str = "auto",
-    holes: str = "avoid",
-    cells: str = "photos",
-    endurance_min: float | None = ENDURANCE_MIN,
-    split_missions: bool = False,
-    exclude: Iterable[str | os.PathLike] = (),
-    repair: bool = False,
-    max_point_distance_m: float = MAX_POINT_DISTANCE_M,
+    terrain: TerrainOptions | None = None,
     params: FleetParams | None = None,
     callback: Callable[[int, float], None] | None = None,
     split: str = "balanced",
-    dem: str | os.PathLike | None = None,
-    terrain_tolerance_m: float = TOLERANCE_M,
-    min_clearance_m: float | None = None,
-    altitude_frame: str = "relative",
-    heading: str = "grid",
-    min_views: int = MIN_VIEWS,
+    **keywords,
 ) -> FleetFieldPlan:
     """Split a field among ``vehicles`` and plan one mission each.
 
-    The options are those of :func:`aerocover.mission.plan_field`; ``speed``
-    is the default for vehicles without their own. ``work`` (work-seconds)
+    ``options`` and ``terrain`` (or ``keywords`` by name) are those of
+    :func:`aerocover.mission.plan_field` (:class:`~aerocover.options.PlanOptions`);
+    ``speed`` is the default for vehicles without their own, and
+    ``waypoint_limit`` and ``geoid_height_m`` are not used. ``work`` (work-seconds)
     and ``time_limit`` (a cap) apply to every planner run (the search plans
     each part a few times);
     ``callback`` is passed to every planner run. ``split`` is that of
     :func:`aerocover.fleet.plan_fleet` (the nearest-site baselines are for
-    benchmarks). With ``dem`` every vehicle flies its part at the height
+    benchmarks). With a DEM every vehicle flies its part at the height
     above the ground (its altitudes relative to its own take-off point's
     ground, or AMSL), its route chosen and timed with the climbs and
     descents; the split itself is balanced on level flight times.
@@ -377,23 +346,14 @@ def plan_fleet_field(
     t0 = time.perf_counter()
     if not vehicles:
         raise InputError("a fleet needs at least one vehicle")
-    if trigger not in TRIGGERS:
-        raise InputError(f"camera trigger must be one of {', '.join(TRIGGERS)}, not {trigger!r}")
-    if not isinstance(max_cells, int) or max_cells < 1:
-        raise InputError(f"max cells must be a positive whole number, not {max_cells!r}")
-    check_style(waypoints)
-    check_max_items(max_items)
-    check_choice(pattern, PATTERNS, "pattern")
-    check_choice(holes, HOLES, "holes")
-    check_choice(heading, HEADINGS, "heading")
-    check_min_views(min_views)
+    o, terrain = plan_options(options, terrain, keywords, what="plan_fleet_field")
     names = [v.name or f"uav{i + 1}" for i, v in enumerate(vehicles)]
     if len(set(names)) != len(names):
         raise InputError("two vehicles share a name; each gets its own mission folder")
-    surv = survey_for(camera, altitude_m, gsd_cm, front_overlap, side_overlap, allow_high)
-    base_flight = make_flight(flight_model, speed, accel)
-    flights = [make_flight(flight_model, v.speed or speed, accel) for v in vehicles]
-    fld = field_for(field, surv, exclude=exclude, repair=repair)
+    surv = survey_for(o.camera, o.altitude_m, o.gsd_cm, o.front_overlap, o.side_overlap, o.allow_high)
+    base_flight = make_flight(o.flight_model, o.speed, o.accel)
+    flights = [make_flight(o.flight_model, v.speed or o.speed, o.accel) for v in vehicles]
+    fld = field_for(field, surv, exclude=o.exclude, repair=o.repair)
     proj = fld.projection
     points_m = []
     notes = []
@@ -406,16 +366,17 @@ def plan_fleet_field(
             tk_m = np.array([float(a[0]) for a in proj.forward([tk[0]], [tk[1]])])
             ld_m = np.array([float(a[0]) for a in proj.forward([ld[0]], [ld[1]])])
             note = "take-off and landing points as given" if v.landing else "take-off and landing at the one point given"
-        check_near(fld, tk_m, f"{names[i]}'s take-off", max_point_distance_m)
-        check_near(fld, ld_m, f"{names[i]}'s landing", max_point_distance_m)
+        check_near(fld, tk_m, f"{names[i]}'s take-off", o.max_point_distance_m)
+        check_near(fld, ld_m, f"{names[i]}'s landing", o.max_point_distance_m)
         points_m.append((tk_m, ld_m))
         notes.append(note)
-    terrains = [follow_dem(dem, fld, surv, tk_m, ld_m, tolerance_m=terrain_tolerance_m, min_clearance_m=min_clearance_m,
-                           frame=altitude_frame) if dem is not None else None for tk_m, ld_m in points_m]
+    terrains = [follow_dem(terrain.dem, fld, surv, tk_m, ld_m, tolerance_m=terrain.tolerance_m,
+                           min_clearance_m=terrain.min_clearance_m, frame=terrain.frame) if terrain is not None else None
+                for tk_m, ld_m in points_m]
     cell = surv.cell_size
-    fg, choice = lay_grid(fld, surv, grid_angle, base_flight, connectivity=connectivity, max_cells=max_cells, cells=cells,
-                          min_views=min_views)
-    costs = [CostModel(objective="time", cell_size=cell, flight=f, waypoints=waypoints) for f in flights]
+    fg, choice = lay_grid(fld, surv, o.grid_angle, base_flight, connectivity=o.connectivity, max_cells=o.max_cells,
+                          cells=o.cells, min_views=o.min_views)
+    costs = [CostModel(objective="time", cell_size=cell, flight=f, waypoints=o.waypoints) for f in flights]
     pairs = _vehicle_cells(fg, points_m)
     centres = fg.centres_m
     overhead = []
@@ -426,8 +387,8 @@ def plan_fleet_field(
         fg.grid, pairs, costs[0], costs=costs, overhead_s=overhead, names=names,
         endurance_s=[v.endurance_s for v in vehicles], name=fld.name,
     )
-    _, seeds = _child_seeds(seed, fleet.k)
-    stop = Stop(time_limit=time_limit or None, work=work)
+    _, seeds = _child_seeds(o.seed, fleet.k)
+    stop = Stop(time_limit=o.time_limit or None, work=o.work)
 
     def sub_grid(problem) -> tuple[np.ndarray, FieldGrid]:
         rc = problem.grid.cell_rc
@@ -446,12 +407,12 @@ def plan_fleet_field(
         start_order = np.concatenate(([problem.start], by_takeoff[by_takeoff != problem.start]))
         end_order = np.concatenate(([problem.end], by_landing[by_landing != problem.end]))
         landing_xy = path_xy(sub.m_to_rc(ld_m), problem.cost)[0]
-        route = plan_route(problem.grid, start_order, end_order, problem.cost, planner=planner, rng=seeds[k],
+        route = plan_route(problem.grid, start_order, end_order, problem.cost, planner=o.planner, rng=seeds[k],
                            stop=stop, callback=callback, landing_xy=landing_xy)
         seconds = flight_time(np.vstack([tk_m, sub.centres_m[route.cells], ld_m]), problem.cost.flight, problem.cost.waypoints)
         return seconds, (route, sub)
 
-    plans = _Planner(fleet, plan_part, strict=False, name=str(planner))
+    plans = _Planner(fleet, plan_part, strict=False, name=str(o.planner))
     owner, how, stats_ = search_split(fleet, plans, split=split, params=params or FIELD_PARAMS)
     stats_["split"] = how
     field_plans = []
@@ -459,22 +420,22 @@ def plan_fleet_field(
     for k, v in enumerate(vehicles):
         problem, (_, (route, sub)) = plans.plan(k, owner)
         # the vehicle's own part flown as fast as it goes: the planner's path or the lawnmower over the part
-        candidates = [] if pattern == "lawnmower" else [("planner's path over the vehicle's part", route)]
-        if pattern != "planner":
+        candidates = [] if o.pattern == "lawnmower" else [("planner's path over the vehicle's part", route)]
+        if o.pattern != "planner":
             candidates += mower_candidates(sub, problem.cost)
-        batteries = dict(altitude_m=surv.altitude_m, max_items=max_items, split=split_missions,
-                         endurance_s=v.endurance_s if v.endurance_s is not None else endurance_seconds(endurance_min))
-        route, tried = fastest(sub, problem.cost, *points_m[k], no_fly_zones(fld, holes), candidates, batteries,
-                               terrain=terrains[k], held=heading == "grid")
+        batteries = dict(altitude_m=surv.altitude_m, max_items=o.max_items, split=o.split_missions,
+                         endurance_s=v.endurance_s if v.endurance_s is not None else o.endurance_s)
+        route, tried = fastest(sub, problem.cost, *points_m[k], no_fly_zones(fld, o.holes), candidates, batteries,
+                               terrain=terrains[k], held=o.heading == "grid")
         part = make_field_plan(
             fld, surv, sub, choice, route, problem.cost, takeoff=v.takeoff, landing=v.landing or v.takeoff,
-            takeoff_m=points_m[k][0], landing_m=points_m[k][1], note=notes[k], trigger=trigger, seed=seeds[k],
-            started=t0, name=f"{fld.name} {names[k]}", style=waypoints, holes=holes,
-            endurance_s=batteries["endurance_s"], max_items=max_items, split=split_missions,
-            options={"planner": str(planner), "time_limit": time_limit, "work": work,
+            takeoff_m=points_m[k][0], landing_m=points_m[k][1], note=notes[k], trigger=o.trigger, seed=seeds[k],
+            started=t0, name=f"{fld.name} {names[k]}", style=o.waypoints, holes=o.holes,
+            endurance_s=batteries["endurance_s"], max_items=o.max_items, split=o.split_missions,
+            options={"planner": str(o.planner), "time_limit": o.time_limit, "work": o.work,
                      "time_limit_bound": any(c["time_limit_bound"] for c in tried), "vehicle": names[k],
-                     "pattern": pattern, "holes": holes, "candidates": tried},
-            terrain=terrains[k], heading=heading, views=False,
+                     "pattern": o.pattern, "holes": o.holes, "candidates": tried},
+            terrain=terrains[k], heading=o.heading, views=False,
         )
         part_warnings = [w for w in part.warnings if not w.startswith(("the boundary was repaired", "reading the boundary"))]
         if len(part.sorties) > 1:
@@ -488,14 +449,14 @@ def plan_fleet_field(
     photos, samples, counts = mission_views(fld, surv, [m for p in field_plans for m in p.sortie_missions])
     stats = view_stats(counts, samples.spacing_m, asked=fg.min_views)
     full_cov = coverage(fg, fld.utm, surv.footprint_along_m, surv.footprint_across_m, photos=photos)
-    warnings += views_warnings(fld, surv, fg, stats, heading == "grid")
+    warnings += views_warnings(fld, surv, fg, stats, o.heading == "grid")
     if fld.repaired:
         warnings.insert(0, f"the boundary was repaired with make_valid ({fld.repaired})")
     warnings[:0] = [f"reading the boundary: {n}" for n in fld.notes]
     return FleetFieldPlan(
         field=fld, survey=surv, grid=fg, angle=choice, coverage=full_cov, fleet=fleet, owner=owner,
         plans=tuple(field_plans), names=tuple(names), endurance_s=tuple(v.endurance_s for v in vehicles),
-        seed=seed, runtime=time.perf_counter() - t0, stats=stats_, warnings=tuple(warnings),
+        seed=o.seed, runtime=time.perf_counter() - t0, stats=stats_, warnings=tuple(warnings),
         photos=photos, views=stats, view_samples=samples, view_counts=counts,
     )
 

@@ -35,79 +35,46 @@ from __future__ import annotations
 import logging
 import os
 import time
-from typing import Callable, Iterable, Sequence
+from typing import Callable, Sequence
 
-from ..camera import Camera
 from ..cost import CostModel, make_flight
-from ..errors import InputError
 from ..field import Field
-from ..options import ENDURANCE_MIN, HEADINGS, HOLES, MAX_CELLS, MAX_ITEMS, MIN_VIEWS, PATTERNS
-from ..terrain import TOLERANCE_M, TerrainFlight
+from ..options import PlanOptions, TerrainOptions, plan_options
+from ..terrain import TerrainFlight
 from .assemble import make_field_plan, no_fly_zones
 from .choose import best_route, lay_grid
 from .ground import follow_dem
-from .model import TRIGGERS
 from .plan import FieldPlan
-from .points import (MAX_POINT_DISTANCE_M, check_choice, check_geoid_height, check_max_items, check_min_views,
-                     endurance_seconds, field_for, mission_ends, parse_point, survey_for)
-from .waypoints import WaypointLimit, check_style
+from .points import field_for, mission_ends, parse_point, survey_for
 
 # the other names this module held, by their old path (aerocover.mission.pipeline.X)
-from ..options import CELL_RULES, DRONE_OUTPUTS, OUTPUTS  # noqa: F401
+from ..options import (CELL_RULES, DRONE_OUTPUTS, ENDURANCE_MIN, HEADINGS, HOLES, MAX_CELLS,  # noqa: F401
+                       MAX_ITEMS, MIN_VIEWS, OUTPUTS, PATTERNS, TOLERANCE_M)
 from .assemble import (PHOTO_MARGIN_M, check_items, check_waypoints, flown_waypoints, grid_heading,  # noqa: F401
                        hole_crossings, lattice_views, mission_from, mission_views, mission_waypoints, views_warnings)
 from .choose import fastest, mower_candidates, route_candidates  # noqa: F401
 from .export.write import (field_identity, no_wpml_drone, parse_formats, sortie_plan, waypoint_limit,  # noqa: F401
                            write_outputs, write_plan_files)
 from .ground import field_ground, flown_altitudes, mission_flight  # noqa: F401
-from .points import check_near, default_point  # noqa: F401
+from .model import TRIGGERS  # noqa: F401
+from .points import (MAX_POINT_DISTANCE_M, check_choice, check_geoid_height, check_max_items,  # noqa: F401
+                     check_min_views, check_near, default_point, endurance_seconds)
 from .report import summary_text, views_lines  # noqa: F401
 from .sorties import cut_sorties, follow_sorties, mission_seconds, sorties_seconds  # noqa: F401
+from .waypoints import check_style  # noqa: F401
 
 log = logging.getLogger(__name__)
 
 
 def plan_field(
     field: Field | str | os.PathLike,
+    options: PlanOptions | None = None,
     *,
-    camera: Camera | str = "phantom4rtk",
-    altitude_m: float | None = None,
-    gsd_cm: float | None = None,
-    front_overlap: float = 75.0,
-    side_overlap: float = 70.0,
-    grid_angle: float | str = "auto",
     takeoff: Sequence[float] | str | None = None,
     landing: Sequence[float] | str | None = None,
-    speed: float = 5.0,
-    accel: float | None = None,
-    flight_model: str = "arducopter",
-    planner="auto",
-    seed: int = 0,
-    time_limit: float | None = None,
-    work: float | None = None,
-    max_cells: int = MAX_CELLS,
-    allow_high: bool = False,
-    connectivity: int = 8,
-    trigger: str = "image",
-    waypoints: str = "compact",
-    max_items: int | None = MAX_ITEMS,
-    pattern: str = "auto",
-    holes: str = "avoid",
-    cells: str = "photos",
-    endurance_min: float | None = ENDURANCE_MIN,
-    split_missions: bool = False,
-    exclude: Iterable[str | os.PathLike] = (),
-    repair: bool = False,
-    max_point_distance_m: float = MAX_POINT_DISTANCE_M,
+    terrain: TerrainOptions | None = None,
     callback: Callable[[int, float], None] | None = None,
-    dem: str | os.PathLike | None = None,
-    terrain_tolerance_m: float = TOLERANCE_M,
-    min_clearance_m: float | None = None,
-    altitude_frame: str = "relative",
-    heading: str = "grid",
-    min_views: int = MIN_VIEWS,
-    waypoint_limit: WaypointLimit | None = None,
-    geoid_height_m: float | None = None,
+    **keywords,
 ) -> FieldPlan:
     """Plan a photo-survey mission over a field.
 
@@ -115,67 +82,20 @@ def plan_field(
     ----------
     field : Field or path
         A :class:`~aerocover.field.Field` or a boundary file to read
-        (with ``exclude`` and ``repair``).
-    camera : Camera or str
-        A preset name, a custom ``"W,H,PXW,PXH,F"`` sensor or a :class:`Camera`.
-    altitude_m, gsd_cm : float
-        One of them (default altitude 60 m).
-    front_overlap, side_overlap : float
-        Percent, in ``[0, 95)``.
-    grid_angle : float or "auto"
-        Bearing of the flight lines, degrees clockwise from north.
+        (with the options' ``exclude`` and ``repair``).
+    options : PlanOptions, optional
+        Every option of the plan (:class:`~aerocover.options.PlanOptions`, which documents each); default its defaults.
     takeoff, landing : (lon, lat) or "LON,LAT"
         Default: the field's boundary vertex nearest to its centroid, both.
-    speed, accel : float
-        Flight model for the ``time`` objective and the estimates.
-    planner, seed, callback
+    terrain : TerrainOptions, optional
+        A DEM to follow (:class:`~aerocover.options.TerrainOptions`).
+    callback
         For :func:`aerocover.planners.solve`.
-    work : float or None
-        Work-seconds of each planner run (:class:`~aerocover.planners.Stop`);
-        ``None``: the planner's default for the grid's size. The searches end
-        by their work, so that the same field, options and seed give the same
-        mission on any machine.
-    time_limit : float or None
-        Seconds of planning at most, shared by the planner runs; where it ends
-        a search first, the mission may depend on the machine and the summary
-        says so (``planner.time_limit_bound``).
-    max_cells : int
-        Refuse grids with more cells.
-    allow_high : bool
-        Allow altitudes above 120 m.
-    trigger : {"image", "digicam"}
-        ``IMAGE_START_CAPTURE`` or ``DO_DIGICAM_CONTROL`` at each photo.
-    dem : path, optional
-        A raster of ground elevations (:func:`aerocover.terrain.read_dem`):
-        the altitude becomes the height above the ground, which every
-        waypoint keeps, with waypoints added where a leg departs from it by
-        more than ``terrain_tolerance_m`` (metres) or would come nearer the
-        ground than ``min_clearance_m`` (default: the height less the
-        tolerance); the flight is timed with its climbs and descents.
-    altitude_frame : {"relative", "amsl"}
-        With ``dem``: mission altitudes relative to the take-off point's
-        ground (``MAV_FRAME_GLOBAL_RELATIVE_ALT``) or above mean sea level
-        (``MAV_FRAME_GLOBAL``).
-    heading : {"grid", "track"}
-        ``grid``: the camera held on the grid's bearing, a ``CONDITION_YAW``
-        after every waypoint (each one more mission item), so that every
-        photo's footprint lies along the rows; ``track``: the vehicle faces
-        along its path as ArduPilot does by default, and photos on diagonal
-        and cross runs and at corners are rotated with it.
-    min_views : int
-        Photos that must see every point of the field (holes excluded):
-        cells are added inside it, then beyond its edges, never over a
-        no-fly zone, until they do (with ``cells="photos"``); a field too
-        small or too thin for it is planned with a warning saying where.
-    waypoint_limit : WaypointLimit, optional
-        The most waypoints a ground station's file holds (:func:`~.export.write.waypoint_limit`
-        of the formats: Litchi's 99): a mission over it is refused, or with
-        ``split_missions`` cut into sorties that each fit.
-    geoid_height_m : float, optional
-        The geoid's (EGM96's) height above the WGS84 ellipsoid at the field, metres:
-        with ``dem`` and ``altitude_frame="amsl"``, DJI's wayline file
-        (:mod:`.dji`) then gives heights above the ellipsoid, as its absolute
-        mode wants; without it, heights relative to the take-off point.
+    **keywords
+        Options by name, in the place of those of ``options``: any field of
+        :class:`~aerocover.options.PlanOptions`, and ``dem``,
+        ``terrain_tolerance_m``, ``min_clearance_m`` and ``altitude_frame``
+        for a :class:`~aerocover.options.TerrainOptions`.
 
     Raises
     ------
@@ -183,51 +103,43 @@ def plan_field(
         Bad input, with a one-line reason; nothing is written.
     """
     t0 = time.perf_counter()
-    if trigger not in TRIGGERS:
-        raise InputError(f"camera trigger must be one of {', '.join(TRIGGERS)}, not {trigger!r}")
-    if not isinstance(max_cells, int) or max_cells < 1:
-        raise InputError(f"max cells must be a positive whole number, not {max_cells!r}")
-    check_style(waypoints)
-    check_max_items(max_items)
-    check_choice(pattern, PATTERNS, "pattern")
-    check_choice(holes, HOLES, "holes")
-    check_choice(heading, HEADINGS, "heading")
-    check_min_views(min_views)
-    check_geoid_height(geoid_height_m)
-    surv = survey_for(camera, altitude_m, gsd_cm, front_overlap, side_overlap, allow_high)
-    flight = make_flight(flight_model, speed, accel)
+    o, terrain = plan_options(options, terrain, keywords)
+    surv = survey_for(o.camera, o.altitude_m, o.gsd_cm, o.front_overlap, o.side_overlap, o.allow_high)
+    flight = make_flight(o.flight_model, o.speed, o.accel)
     tk = parse_point(takeoff, "take-off")
     ld = parse_point(landing, "landing")
-    fld = field_for(field, surv, exclude=exclude, repair=repair)
+    fld = field_for(field, surv, exclude=o.exclude, repair=o.repair)
     log.info("field %s: %.2f ha, %d hole(s), %s; photos %.1f x %.1f m, cells %.1f x %.1f m (%.2f s)", fld.name, fld.area_ha,
              len(fld.holes), fld.projection.name, surv.footprint_along_m, surv.footprint_across_m, *surv.cell_size,
              time.perf_counter() - t0)
-    tk, ld, tk_m, ld_m, note = mission_ends(fld, tk, ld, max_point_distance_m)
-    terrain = None
-    if dem is not None:
-        terrain = follow_dem(dem, fld, surv, tk_m, ld_m, tolerance_m=terrain_tolerance_m,
-                             min_clearance_m=min_clearance_m, frame=altitude_frame)
+    tk, ld, tk_m, ld_m, note = mission_ends(fld, tk, ld, o.max_point_distance_m)
+    following = None
+    if terrain is not None:
+        following = follow_dem(terrain.dem, fld, surv, tk_m, ld_m, tolerance_m=terrain.tolerance_m,
+                               min_clearance_m=terrain.min_clearance_m, frame=terrain.frame)
     # the grid angle search times each lawnmower over the ground, its terrain waypoints added
-    search_flight = flight if terrain is None else TerrainFlight(flight, terrain, insert=True)
-    fg, choice = lay_grid(fld, surv, grid_angle, search_flight, connectivity=connectivity, max_cells=max_cells,
-                          takeoff_m=tk_m, landing_m=ld_m, cells=cells, min_views=min_views)
+    search_flight = flight if following is None else TerrainFlight(flight, following, insert=True)
+    fg, choice = lay_grid(fld, surv, o.grid_angle, search_flight, connectivity=o.connectivity, max_cells=o.max_cells,
+                          takeoff_m=tk_m, landing_m=ld_m, cells=o.cells, min_views=o.min_views)
     log.info("grid: %d cells at %.1f deg (%s), %d added for %d views at every point, least %d (%.2f s)", fg.n,
              fg.angle_deg, f"{choice.grids} grids tried" if choice else "given", fg.added, fg.min_views or 0,
              fg.least_views, time.perf_counter() - t0)
-    cost = CostModel(objective="time", cell_size=surv.cell_size, flight=flight, waypoints=waypoints)
-    batteries = dict(altitude_m=surv.altitude_m, endurance_s=endurance_seconds(endurance_min), max_items=max_items,
-                     split=split_missions, max_waypoints=waypoint_limit.waypoints if waypoint_limit else None)
-    route, tried = best_route(fg, cost, tk_m, ld_m, no_fly_zones(fld, holes), pattern=pattern, planner=planner,
-                              rng=seed, time_limit=time_limit, work=work, callback=callback, batteries=batteries,
-                              terrain=terrain, held=heading == "grid")
+    cost = CostModel(objective="time", cell_size=surv.cell_size, flight=flight, waypoints=o.waypoints)
+    limit = o.waypoint_limit
+    batteries = dict(altitude_m=surv.altitude_m, endurance_s=o.endurance_s, max_items=o.max_items,
+                     split=o.split_missions, max_waypoints=limit.waypoints if limit else None)
+    route, tried = best_route(fg, cost, tk_m, ld_m, no_fly_zones(fld, o.holes), pattern=o.pattern, planner=o.planner,
+                              rng=o.seed, time_limit=o.time_limit, work=o.work, callback=callback, batteries=batteries,
+                              terrain=following, held=o.heading == "grid")
     for t in tried:
         log.info("route %s: %.1f s of flight%s", t["route"], t["flight_time_s"], " (chosen)" if t["chosen"] else "")
+    planner = o.planner if isinstance(o.planner, str) else getattr(o.planner, "__name__", "custom")
     return make_field_plan(
         fld, surv, fg, choice, route, cost, takeoff=tk, landing=ld, takeoff_m=tk_m, landing_m=ld_m,
-        note=note, trigger=trigger, seed=seed, started=t0, style=waypoints, holes=holes,
-        endurance_s=batteries["endurance_s"], max_items=max_items, split=split_missions,
-        options={"planner": planner if isinstance(planner, str) else getattr(planner, "__name__", "custom"),
-                 "time_limit": time_limit, "work": work, "time_limit_bound": any(c["time_limit_bound"] for c in tried),
-                 "pattern": pattern, "holes": holes, "candidates": tried, "geoid_height_m": geoid_height_m},
-        terrain=terrain, heading=heading, waypoint_limit=waypoint_limit,
+        note=note, trigger=o.trigger, seed=o.seed, started=t0, style=o.waypoints, holes=o.holes,
+        endurance_s=batteries["endurance_s"], max_items=o.max_items, split=o.split_missions,
+        options={"planner": planner, "time_limit": o.time_limit, "work": o.work,
+                 "time_limit_bound": any(c["time_limit_bound"] for c in tried), "pattern": o.pattern, "holes": o.holes,
+                 "candidates": tried, "geoid_height_m": o.geoid_height_m},
+        terrain=following, heading=o.heading, waypoint_limit=limit,
     )

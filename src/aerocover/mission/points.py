@@ -17,8 +17,9 @@ from ..camera import Camera, Survey, camera_from_arg, check_altitude, survey
 from ..errors import InputError
 from ..field import Field, read_field
 
-#: Farthest a take-off or landing point may be from the field, metres.
-MAX_POINT_DISTANCE_M = 3000.0
+# the checks of single options, with the options (PlanOptions checks itself with them)
+from ..options import (MAX_POINT_DISTANCE_M, check_choice, check_geoid_height, check_max_items,  # noqa: F401
+                       check_min_views, endurance_seconds)
 
 
 def parse_point(value, what: str) -> tuple[float, float] | None:
@@ -90,37 +91,14 @@ def mission_ends(fld: Field, tk: tuple[float, float] | None, ld: tuple[float, fl
     return tk, ld, tk_m, ld_m, note
 
 
-def endurance_seconds(endurance_min: float | None) -> float | None:
-    """Seconds of usable flight per battery from ``--endurance`` minutes, checked (``None``: no limit)."""
-    if endurance_min is None:
-        return None
-    if isinstance(endurance_min, bool) or not (isinstance(endurance_min, (int, float)) and math.isfinite(endurance_min)
-                                              and endurance_min > 0):
-        raise InputError(f"--endurance must be positive minutes, not {endurance_min!r}")
-    return float(endurance_min) * 60.0
 
 
-def check_choice(value: str, choices: tuple[str, ...], what: str) -> None:
-    if value not in choices:
-        raise InputError(f"{what} must be one of {', '.join(choices)}, not {value!r}")
 
 
-def check_max_items(max_items: int | None) -> None:
-    if max_items is not None and (not isinstance(max_items, int) or isinstance(max_items, bool) or max_items < 8):
-        raise InputError(f"--max-items must be a whole number of at least 8, not {max_items!r}")
 
 
-def check_min_views(min_views) -> None:
-    if isinstance(min_views, bool) or not isinstance(min_views, (int, np.integer)) or not 1 <= min_views <= 100:
-        raise InputError(f"--min-views must be a whole number of photos from 1 to 100, not {min_views!r}")
 
 
-def check_geoid_height(value: float | None) -> None:
-    """The geoid's height above the ellipsoid, metres: EGM96 spans -107 to +86 m."""
-    if value is None:
-        return
-    if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and -110 <= value <= 90):
-        raise InputError(f"--geoid-height must be the geoid's height above the WGS84 ellipsoid, -110 to 90 m, not {value!r}")
 
 
 def survey_for(camera: Camera | str, altitude_m: float | None, gsd_cm: float | None, front_overlap: float,

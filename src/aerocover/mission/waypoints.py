@@ -32,8 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
-from ..options import STYLES
+from ..options import STYLES, check_style  # noqa: F401 - by their old path here
 
 #: What a waypoint does with the camera: nothing, one shot, start shooting by distance (with a first shot),
 #: stop (with a last shot), or resume shooting by distance without a shot (a sortie that goes on with a run
@@ -143,10 +142,6 @@ def item_count(action: np.ndarray, held: bool = False) -> int:
     return FIXED_ITEMS + int(held) + len(action) * (1 + int(held)) + int((action != NONE).sum())
 
 
-def check_style(style: str) -> str:
-    if style not in STYLES:
-        raise InputError(f"waypoint style must be one of {', '.join(STYLES)}, not {style!r}")
-    return style
 
 
 def same_heading(xy: np.ndarray) -> np.ndarray:

@@ -1,0 +1,94 @@
+"""PlanOptions and TerrainOptions: every default in one place, each option checked when made; the batch's fingerprint
+of the options is what it was, so that a rerun skips the parcels an earlier one finished."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from aerocover.errors import InputError
+from aerocover.options import PlanOptions, TerrainOptions, plan_options
+
+
+def batch_fingerprint(*words: str) -> str:
+    """The options fingerprint ``aerocover batch farm.gpkg --out o WORDS`` gives its parcels."""
+    from aerocover.batch import options_sha
+    from aerocover.cli import build_parser
+    from aerocover.cli.batch import job_keywords
+    from aerocover.mission import parse_formats
+
+    args = build_parser().parse_args(["batch", "farm.gpkg", "--out", "o", *words])
+    formats = parse_formats(args.format, args.camera)
+    return options_sha(job_keywords(args, formats), formats, args.dry_run)
+
+
+@pytest.mark.parametrize("words, sha", [
+    ((), "187a802139fe7eaf8fcc65387b8dfda9e00266681978ab94bd4628a294568846"),
+    (("--camera", "mini4pro"), "e72b9e7657119c15ea874cb350060bf38cd8709c50e4b59f183a1db20f210566"),
+    (("--altitude", "80", "--work", "2", "--endurance", "15"),
+     "40f04300f44829aac96b98c396f4c473764ed16228b5b220fa9a58f8c1e3de6d"),
+])
+def test_the_batch_fingerprint_of_the_options_is_unchanged(words, sha):
+    # taken before PlanOptions: a batch run since skips the parcels an earlier one finished
+    assert batch_fingerprint(*words) == sha
+
+
+def test_the_batch_keywords_make_the_options_every_parcel_is_planned_with():
+    from aerocover.batch.task import Job, job_options
+    from aerocover.cli import build_parser
+    from aerocover.cli.batch import job_keywords
+
+    args = build_parser().parse_args(["batch", "farm.gpkg", "--out", "o", "--altitude", "80", "--holes", "overfly"])
+    options, terrain = job_options(Job(out="o", plan_kwargs=job_keywords(args, ["plan"])))
+    assert options == PlanOptions(altitude_m=80.0, holes="overfly") and terrain is None
+
+
+def test_the_defaults_are_those_of_the_command_line():
+    from aerocover.cli import build_parser
+    from aerocover.cli.plan import plan_options as cli_options
+
+    args = build_parser().parse_args(["plan", "field.geojson", "--out", "o"])
+    assert cli_options(args) == (PlanOptions(), None)
+
+
+@pytest.mark.parametrize("change, message", [
+    (dict(max_items=5), "--max-items must be a whole number of at least 8, not 5"),
+    (dict(min_views=0), "--min-views must be a whole number of photos from 1 to 100, not 0"),
+    (dict(endurance_min=-1), "--endurance must be positive minutes, not -1"),
+    (dict(pattern="zigzag"), "pattern must be one of auto, lawnmower, planner, not 'zigzag'"),
+    (dict(trigger="shutter"), "camera trigger must be one of image, digicam, not 'shutter'"),
+    (dict(waypoints="every"), "waypoint style must be one of compact, per-cell, not 'every'"),
+    (dict(geoid_height_m=200.0), "--geoid-height must be the geoid's height above the WGS84 ellipsoid, -110 to 90 m, not 200.0"),
+])
+def test_options_check_themselves_when_made_and_replaced(change, message):
+    with pytest.raises(InputError) as made:
+        PlanOptions(**change)
+    assert str(made.value) == message
+    with pytest.raises(InputError) as replaced:
+        dataclasses.replace(PlanOptions(), **change)
+    assert str(replaced.value) == message
+
+
+def test_terrain_options_check_themselves():
+    with pytest.raises(InputError, match="--altitude-frame must be one of relative, amsl, not 'geoid'"):
+        TerrainOptions("dem.tif", frame="geoid")
+    with pytest.raises(InputError, match="--terrain-tolerance must be at least 0.5 m, not 0.1"):
+        TerrainOptions("dem.tif", tolerance_m=0.1)
+
+
+def test_keywords_take_the_place_of_the_options_and_build_the_terrain():
+    options, terrain = plan_options(PlanOptions(altitude_m=80), None,
+                                    {"seed": 3, "dem": "dem.tif", "altitude_frame": "amsl"})
+    assert options == PlanOptions(altitude_m=80, seed=3)
+    assert terrain == TerrainOptions("dem.tif", frame="amsl")
+    assert plan_options(None, None, {"dem": None, "terrain_tolerance_m": 9.0}) == (PlanOptions(), None)
+    with pytest.raises(TypeError, match="unexpected keyword argument 'altitude'"):
+        plan_options(None, None, {"altitude": 60})
+
+
+def test_options_are_frozen_and_exclude_is_a_tuple():
+    options = PlanOptions(exclude=["zones.geojson"])
+    assert options.exclude == ("zones.geojson",)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        options.seed = 1
