@@ -53,13 +53,13 @@ def test_the_defaults_are_those_of_the_command_line():
 
 
 @pytest.mark.parametrize("change, message", [
-    (dict(max_items=5), "--max-items must be a whole number of at least 8, not 5"),
-    (dict(min_views=0), "--min-views must be a whole number of photos from 1 to 100, not 0"),
-    (dict(endurance_min=-1), "--endurance must be positive minutes, not -1"),
+    (dict(max_items=5), "max_items must be a whole number of at least 8, not 5"),
+    (dict(min_views=0), "min_views must be a whole number of photos from 1 to 100, not 0"),
+    (dict(endurance_min=-1), "endurance_min must be positive minutes, not -1"),
     (dict(pattern="zigzag"), "pattern must be one of auto, lawnmower, planner, not 'zigzag'"),
     (dict(trigger="shutter"), "camera trigger must be one of image, digicam, not 'shutter'"),
     (dict(waypoints="every"), "waypoint style must be one of compact, per-cell, not 'every'"),
-    (dict(geoid_height_m=200.0), "--geoid-height must be the geoid's height above the WGS84 ellipsoid, -110 to 90 m, not 200.0"),
+    (dict(geoid_height_m=200.0), "geoid_height_m must be the geoid's height above the WGS84 ellipsoid, -110 to 90 m, not 200.0"),
 ])
 def test_options_check_themselves_when_made_and_replaced(change, message):
     with pytest.raises(InputError) as made:
@@ -70,10 +70,32 @@ def test_options_check_themselves_when_made_and_replaced(change, message):
     assert str(replaced.value) == message
 
 
+@pytest.mark.parametrize("words, message", [
+    (("--max-items", "5"), "--max-items must be a whole number of at least 8, not 5"),
+    (("--min-views", "101"), "--min-views must be a whole number of photos from 1 to 100, not 101"),
+    (("--endurance", "-1"), "--endurance must be positive minutes, not -1.0"),
+    (("--dem", "dem.tif", "--terrain-tolerance", "0.1"), "--terrain-tolerance must be at least 0.5 m, not 0.1"),
+    (("--dem", "dem.tif", "--min-clearance", "-2"), "--min-clearance must be positive metres, not -2.0"),
+    (("--dem", "dem.tif", "--altitude-frame", "amsl", "--geoid-height", "200"),
+     "--geoid-height must be the geoid's height above the WGS84 ellipsoid, -110 to 90 m, not 200.0"),
+])
+def test_the_command_line_names_its_flags_where_the_library_names_its_parameters(words, message):
+    from aerocover.cli import build_parser
+    from aerocover.cli.plan import plan_options as cli_options
+    from aerocover.cli.plan import terrain_options
+    from aerocover.errors import said
+    from aerocover.options import FLAGS
+
+    args = build_parser().parse_args(["plan", "field.geojson", "--out", "o", *words])
+    with pytest.raises(InputError) as e:
+        cli_options(args, terrain_options(args))
+    assert said(e.value, FLAGS) == message
+
+
 def test_terrain_options_check_themselves():
-    with pytest.raises(InputError, match="--altitude-frame must be one of relative, amsl, not 'geoid'"):
+    with pytest.raises(InputError, match="^frame must be one of relative, amsl, not 'geoid'$"):
         TerrainOptions("dem.tif", frame="geoid")
-    with pytest.raises(InputError, match="--terrain-tolerance must be at least 0.5 m, not 0.1"):
+    with pytest.raises(InputError, match="^tolerance_m must be at least 0.5 m, not 0.1$"):
         TerrainOptions("dem.tif", tolerance_m=0.1)
 
 
@@ -92,3 +114,15 @@ def test_options_are_frozen_and_exclude_is_a_tuple():
     assert options.exclude == ("zones.geojson",)
     with pytest.raises(dataclasses.FrozenInstanceError):
         options.seed = 1
+
+
+def test_warnings_are_told_apart_by_their_class_and_read_as_their_text():
+    import json
+
+    from aerocover.errors import AerocoverWarning, BoundaryWarning, ViewsWarning
+
+    w = BoundaryWarning("reading the boundary: removed 1 repeated vertice")
+    assert isinstance(w, AerocoverWarning) and not isinstance(w, ViewsWarning) and w.kind == "boundary"
+    assert w == "reading the boundary: removed 1 repeated vertice" and json.dumps([w]) == json.dumps([str(w)])
+    named = w.reworded(f"uav1: {w}")
+    assert isinstance(named, BoundaryWarning) and named == "uav1: reading the boundary: removed 1 repeated vertice"

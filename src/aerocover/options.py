@@ -22,7 +22,7 @@ import os
 from dataclasses import dataclass, fields, replace
 from typing import TYPE_CHECKING, Callable
 
-from .errors import InputError
+from .errors import InputError, OptionError
 
 if TYPE_CHECKING:
     from .camera import Camera
@@ -82,6 +82,19 @@ OUTPUTS = {
     "litchi": "mission.litchi.csv",
 }
 
+#: The command line's flag of each option whose name an :class:`~aerocover.errors.OptionError` says: the command
+#: line, and a batch planned from it, say its errors by these (:func:`aerocover.errors.said`).
+FLAGS = {
+    "max_items": "--max-items",
+    "min_views": "--min-views",
+    "endurance_min": "--endurance",
+    "geoid_height_m": "--geoid-height",
+    "max_cells": "--max-cells",
+    "frame": "--altitude-frame",
+    "tolerance_m": "--terrain-tolerance",
+    "min_clearance_m": "--min-clearance",
+}
+
 #: The outputs only some drones fly: in ``all`` where the camera preset's drone does (:func:`parse_formats`).
 DRONE_OUTPUTS = ("dji", "litchi")
 
@@ -107,13 +120,13 @@ def check_style(style: str) -> str:
 
 def check_max_items(max_items: int | None) -> None:
     if max_items is not None and (not isinstance(max_items, int) or isinstance(max_items, bool) or max_items < 8):
-        raise InputError(f"--max-items must be a whole number of at least 8, not {max_items!r}")
+        raise OptionError(f"max_items must be a whole number of at least 8, not {max_items!r}", "max_items")
 
 
 def check_min_views(min_views) -> None:
     # numbers.Integral: numpy's whole numbers too, without importing numpy here
     if isinstance(min_views, bool) or not isinstance(min_views, numbers.Integral) or not 1 <= min_views <= 100:
-        raise InputError(f"--min-views must be a whole number of photos from 1 to 100, not {min_views!r}")
+        raise OptionError(f"min_views must be a whole number of photos from 1 to 100, not {min_views!r}", "min_views")
 
 
 def check_geoid_height(value: float | None) -> None:
@@ -121,30 +134,31 @@ def check_geoid_height(value: float | None) -> None:
     if value is None:
         return
     if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and -110 <= value <= 90):
-        raise InputError(f"--geoid-height must be the geoid's height above the WGS84 ellipsoid, -110 to 90 m, not {value!r}")
+        raise OptionError(f"geoid_height_m must be the geoid's height above the WGS84 ellipsoid, -110 to 90 m, not {value!r}",
+                          "geoid_height_m")
 
 
 def endurance_seconds(endurance_min: float | None) -> float | None:
-    """Seconds of usable flight per battery from ``--endurance`` minutes, checked (``None``: no limit)."""
+    """Seconds of usable flight per battery from ``endurance_min`` minutes, checked (``None``: no limit)."""
     if endurance_min is None:
         return None
     if isinstance(endurance_min, bool) or not (isinstance(endurance_min, (int, float)) and math.isfinite(endurance_min)
                                               and endurance_min > 0):
-        raise InputError(f"--endurance must be positive minutes, not {endurance_min!r}")
+        raise OptionError(f"endurance_min must be positive minutes, not {endurance_min!r}", "endurance_min")
     return float(endurance_min) * 60.0
 
 
 def check_terrain(tolerance_m, min_clearance_m, frame: str) -> None:
     """Refuse a tolerance, clearance or frame of terrain following that cannot work, whatever the height."""
     if frame not in FRAMES:
-        raise InputError(f"--altitude-frame must be one of {', '.join(FRAMES)}, not {frame!r}")
+        raise OptionError(f"frame must be one of {', '.join(FRAMES)}, not {frame!r}", "frame")
     if isinstance(tolerance_m, bool) or not isinstance(tolerance_m, (int, float)) or not math.isfinite(tolerance_m) \
             or tolerance_m < MIN_TOLERANCE_M:
-        raise InputError(f"--terrain-tolerance must be at least {MIN_TOLERANCE_M:g} m, not {tolerance_m!r}")
+        raise OptionError(f"tolerance_m must be at least {MIN_TOLERANCE_M:g} m, not {tolerance_m!r}", "tolerance_m")
     if min_clearance_m is not None:
         if isinstance(min_clearance_m, bool) or not isinstance(min_clearance_m, (int, float)) \
                 or not math.isfinite(min_clearance_m) or min_clearance_m <= 0:
-            raise InputError(f"--min-clearance must be positive metres, not {min_clearance_m!r}")
+            raise OptionError(f"min_clearance_m must be positive metres, not {min_clearance_m!r}", "min_clearance_m")
 
 
 # ------------------------------------------------------------------ the options

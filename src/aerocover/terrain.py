@@ -55,7 +55,7 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from .errors import InputError
+from .errors import InputError, OptionError
 from .options import FRAMES, MIN_TOLERANCE_M, TOLERANCE_M, check_terrain  # noqa: F401 - MIN_TOLERANCE_M by its old path
 
 __all__ = ["Terrain", "TerrainFollowing", "TerrainFlight", "read_dem", "FRAMES", "SPEED_UP", "SPEED_DOWN"]
@@ -477,10 +477,12 @@ def check_following(height_m: float, tolerance_m, min_clearance_m, frame: str) -
     (:func:`aerocover.options.check_terrain`), then against the height above the ground."""
     check_terrain(tolerance_m, min_clearance_m, frame)
     if tolerance_m >= height_m:
-        raise InputError(f"--terrain-tolerance {tolerance_m:g} m must be less than the height above the ground, {height_m:g} m")
+        raise OptionError(f"tolerance_m {tolerance_m:g} m must be less than the height above the ground, {height_m:g} m",
+                          "tolerance_m")
     if min_clearance_m is not None and min_clearance_m >= height_m:
-        raise InputError(
-            f"--min-clearance {min_clearance_m:g} m must be less than the height above the ground, {height_m:g} m"
+        raise OptionError(
+            f"min_clearance_m {min_clearance_m:g} m must be less than the height above the ground, {height_m:g} m",
+            "min_clearance_m",
         )
 
 

@@ -205,12 +205,15 @@ def _run_here(parcel, job: Job, t0: float) -> dict:
 
 
 def _line(e: Exception) -> str:
-    from ..errors import AerocoverError, NoPathError
+    """The row's error: the command line's words, its flags for the options (a batch is planned from them)."""
+    from ..errors import AerocoverError, NoPathError, said
+    from ..options import FLAGS
 
     if isinstance(e, NoPathError):
         return f"no coverage path: {e.reason}"
     if isinstance(e, AerocoverError):
-        return str(e).splitlines()[0] if str(e) else e.__class__.__name__
+        text = said(e, FLAGS)
+        return text.splitlines()[0] if text else e.__class__.__name__
     return f"{e.__class__.__name__}: {str(e).splitlines()[0] if str(e) else ''}".rstrip(": ")
 
 

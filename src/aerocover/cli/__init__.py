@@ -25,7 +25,8 @@ import time
 #: When the command started: what a command's "in all" times count from.
 STARTED = time.perf_counter()
 
-from ..errors import AerocoverError, InputError, NoPathError  # noqa: E402
+from ..errors import AerocoverError, InputError, NoPathError, said  # noqa: E402
+from ..options import FLAGS  # noqa: E402
 from ..stopping import reset as allow_searches  # noqa: E402
 from ..stopping import stop_all, wait_all  # noqa: E402
 
@@ -245,7 +246,7 @@ def _main(argv: list[str] | None) -> int:
         print(f"aerocover: no coverage path: {e.reason}", file=sys.stderr)
         return e.exit_code
     except AerocoverError as e:
-        print(f"aerocover: error: {e}", file=sys.stderr)
+        print(f"aerocover: error: {said(e, FLAGS)}", file=sys.stderr)  # the library names its parameters, we our flags
         return e.exit_code
     except BrokenPipeError:
         # the reader of stdout went away (``aerocover ... | head``): not an error of ours

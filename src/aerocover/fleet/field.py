@@ -48,11 +48,11 @@ import numpy as np
 
 from ..camera import Survey
 from ..cost import CostModel, flight_time, make_flight, path_xy
-from ..errors import InputError
+from ..errors import AerocoverWarning, BoundaryWarning, InputError, SortiesWarning
 from ..field import Field
 from ..field.gridding import AngleChoice, Coverage, FieldGrid, coverage
 from ..io import AtomicDir, OutputFolder, check_input_file, write_text_atomic, write_with_atomic
-from ..mission.assemble import make_field_plan, mission_views, no_fly_zones, views_warnings
+from ..mission.assemble import boundary_warnings, make_field_plan, mission_views, no_fly_zones, views_warnings
 from ..mission.choose import fastest, lay_grid, mower_candidates
 from ..mission.export.write import field_identity, parse_formats, write_plan_files
 from ..mission.ground import follow_dem
@@ -212,7 +212,7 @@ class FleetFieldPlan:
     seed: int
     runtime: float
     stats: dict
-    warnings: tuple[str, ...] = ()
+    warnings: tuple[AerocoverWarning, ...] = ()
     photos: Photos | None = None
     views: ViewStats | None = None
     view_samples: Samples | None = None
@@ -437,22 +437,21 @@ def plan_fleet_field(
                      "pattern": o.pattern, "holes": o.holes, "candidates": tried},
             terrain=terrains[k], heading=o.heading, views=False,
         )
-        part_warnings = [w for w in part.warnings if not w.startswith(("the boundary was repaired", "reading the boundary"))]
+        part_warnings = [w for w in part.warnings if not isinstance(w, BoundaryWarning)]  # the fleet says them once
         if len(part.sorties) > 1:
-            part_warnings.append(
+            part_warnings.append(SortiesWarning(
                 f"{names[k]} flies {len(part.sorties)} sorties of at most {part.endurance_s / 60:.1f} min each"
                 f" ({part.total_time_s() / 60:.1f} min with climbs and descents)"
-            )
-        warnings.extend(f"{names[k]}: {w}" if not w.startswith(names[k]) else w for w in part_warnings)
+            ))
+        # the fleet's summary says whose each warning is; the sorties' already does
+        warnings.extend(w if isinstance(w, SortiesWarning) else w.reworded(f"{names[k]}: {w}") for w in part_warnings)
         field_plans.append(dataclasses.replace(part, warnings=tuple(part_warnings)))
     # the views of the fleet: every vehicle's photos, as its mission files take them
     photos, samples, counts = mission_views(fld, surv, [m for p in field_plans for m in p.sortie_missions])
     stats = view_stats(counts, samples.spacing_m, asked=fg.min_views)
     full_cov = coverage(fg, fld.utm, surv.footprint_along_m, surv.footprint_across_m, photos=photos)
     warnings += views_warnings(fld, surv, fg, stats, o.heading == "grid")
-    if fld.repaired:
-        warnings.insert(0, f"the boundary was repaired with make_valid ({fld.repaired})")
-    warnings[:0] = [f"reading the boundary: {n}" for n in fld.notes]
+    warnings[:0] = boundary_warnings(fld)
     return FleetFieldPlan(
         field=fld, survey=surv, grid=fg, angle=choice, coverage=full_cov, fleet=fleet, owner=owner,
         plans=tuple(field_plans), names=tuple(names), endurance_s=tuple(v.endurance_s for v in vehicles),

@@ -14,7 +14,7 @@ import shapely
 
 from ..camera import Survey
 from ..cost import CostModel
-from ..errors import InputError
+from ..errors import BoundaryWarning, InputError, NoFlyWarning, SmallFieldWarning, ViewsWarning
 from ..field import Field
 from ..field.gridding import AngleChoice, FieldGrid, coverage
 from ..terrain import TerrainFollowing
@@ -135,17 +135,15 @@ def make_field_plan(
     warnings = []
     crossing = hole_crossings(np.vstack([tk_m, wps.xy, ld_m]), zones)
     if crossing:
-        warnings.append(
+        warnings.append(NoFlyWarning(
             f"{crossing} leg(s) of the flight still pass over a no-fly hole (a take-off or landing point beside a hole?); check them on map.png"
-        )
-    warnings += [f"reading the boundary: {n}" for n in fld.notes]
-    if fld.repaired:
-        warnings.append(f"the boundary was repaired with make_valid ({fld.repaired})")
+        ))
+    warnings += boundary_warnings(fld)
     if fld.area_m2 < surv.photo_area_m2:
-        warnings.append(
+        warnings.append(SmallFieldWarning(
             f"the field ({fld.area_m2:.4g} m2) is smaller than one photo ({surv.footprint_along_m:.1f} x {surv.footprint_across_m:.1f} m"
             f" at {surv.altitude_m:.0f} m): {len(wps.shots)} overlapping photos; fly lower for a finer GSD"
-        )
+        ))
     if views:
         warnings += views_warnings(fld, surv, fg, stats, held)
     return FieldPlan(
@@ -283,7 +281,15 @@ def lattice_views(surv: Survey, cell_size: tuple[float, float]) -> int:
     return (int(math.floor(a / cell_size[0])) + 1) * (int(math.floor(c / cell_size[1])) + 1)
 
 
-def views_warnings(fld: Field, surv: Survey, fg: FieldGrid, stats: ViewStats, held: bool) -> list[str]:
+def boundary_warnings(fld: Field) -> list[BoundaryWarning]:
+    """What reading the field's boundary cleaned (its notes) or repaired."""
+    out = [BoundaryWarning(f"reading the boundary: {n}") for n in fld.notes]
+    if fld.repaired:
+        out.append(BoundaryWarning(f"the boundary was repaired with make_valid ({fld.repaired})"))
+    return out
+
+
+def views_warnings(fld: Field, surv: Survey, fg: FieldGrid, stats: ViewStats, held: bool) -> list[ViewsWarning]:
     """Where the field is seen fewer times than asked: by the grid (no cell could help), or by the photos as flown."""
     out = []
     if fg.min_views and fg.short_m2 > 0.5:
@@ -292,13 +298,13 @@ def views_warnings(fld: Field, surv: Survey, fg: FieldGrid, stats: ViewStats, he
         why = (f"the overlaps let at most {most} photos see a point; raise --front-overlap or --side-overlap"
                if most < fg.min_views else
                "no photo may be taken where more would see it (a no-fly zone beside it, or the field too thin or too small)")
-        out.append(f"{fg.short_m2:.0f} m2 of the field is seen by fewer than {fg.min_views} photos (at least {fg.least_views}),"
-                   f" the most of it near {lon:.6f},{lat:.6f}: {why}")
+        out.append(ViewsWarning(f"{fg.short_m2:.0f} m2 of the field is seen by fewer than {fg.min_views} photos"
+                                f" (at least {fg.least_views}), the most of it near {lon:.6f},{lat:.6f}: {why}"))
     if stats.asked and stats.short_share > 0 and fg.short_m2 <= 0.5:
         why = ("photos turned with the vehicle; --heading grid holds them on the grid's bearing" if not held
                else "photos taken off their cells")
-        out.append(f"{100 * stats.short_share:.2f} % of the field is seen by fewer than {stats.asked} photos as flown"
-                   f" (at least {stats.min}): {why}")
+        out.append(ViewsWarning(f"{100 * stats.short_share:.2f} % of the field is seen by fewer than {stats.asked} photos"
+                                f" as flown (at least {stats.min}): {why}"))
     return out
 
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..camera import Survey
 from ..cost import CostModel
-from ..errors import InputError, NoPathError
+from ..errors import InputError, NoPathError, OptionError
 from ..field import Field
 from ..field.gridding import AngleChoice, FieldGrid, grid_field, search_grid
 from ..options import CELL_RULES, MAX_CELLS, MIN_VIEWS
@@ -49,8 +49,9 @@ def lay_grid(fld: Field, surv: Survey, grid_angle: float | str, flight, *, conne
     # a quick count before any search: an oversized grid is refused at once
     area_cells = fld.area_m2 / (cell[0] * cell[1])
     if area_cells > max_cells:
-        raise InputError(
-            f"the grid would need at least {math.ceil(area_cells)} cells, more than --max-cells {max_cells}; fly higher, use a coarser GSD or raise --max-cells"
+        raise OptionError(
+            f"the grid would need at least {math.ceil(area_cells)} cells, more than max_cells {max_cells}; fly higher,"
+            " use a coarser GSD or raise max_cells", "max_cells",
         )
     # the views are counted on footprints a little smaller than the photos': the autopilot takes them up to a
     # couple of metres off their cells' centres (it reaches a waypoint early), and they must still see K times

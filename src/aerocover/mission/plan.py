@@ -13,6 +13,7 @@ import numpy as np
 
 from ..camera import Survey
 from ..cost import CostModel
+from ..errors import AerocoverWarning
 from ..field import Field
 from ..field.gridding import AngleChoice, Coverage, FieldGrid
 from ..grid import components
@@ -49,7 +50,7 @@ class FieldPlan:
     seed: int
     runtime: float
     options: dict = dc_field(default_factory=dict)
-    warnings: tuple[str, ...] = ()
+    warnings: tuple[AerocoverWarning, ...] = ()
     terrain: TerrainFollowing | None = None
     photos: Photos | None = None
     views: ViewStats | None = None
