@@ -148,6 +148,25 @@ def test_endurance_from_a_fleet_file_gives_sorties(tmp_path):
                            + ["fast/mission.waypoints", "slow/summary.json", "fast/summary.json", "summary.json"])
     assert slow["cells"] < fast["cells"]  # balanced by time: the slow vehicle gets less
     assert any("sorties" in w for w in plan.warnings)
+    from aerocover.errors import SortiesWarning
+
+    said = [w for w in plan.warnings if isinstance(w, SortiesWarning)]
+    assert said and all(w.startswith("slow flies") for w in said)  # the vehicle's name once, not twice
+
+
+def test_the_boundary_is_warned_of_once_by_the_fleet_not_by_its_vehicles(tmp_path):
+    from aerocover.errors import BoundaryWarning
+
+    data = json.loads(EXAMPLE.read_text())
+    ring = data["features"][0]["geometry"]["coordinates"][0]
+    ring.insert(1, ring[0])  # a repeated vertex, which reading the boundary removes and says so
+    path = tmp_path / "repeated.geojson"
+    path.write_text(json.dumps(data))
+    plan = plan_fleet_field(path, [parse_uav(SOUTH, 1), parse_uav(NORTH, 2)], altitude_m=60, grid_angle=0.0,
+                            planner="construct", work=0.5)
+    boundary = [w for w in plan.warnings if isinstance(w, BoundaryWarning)]
+    assert boundary == ["reading the boundary: removed 1 repeated vertice"] and plan.warnings[0] is boundary[0]
+    assert not any(isinstance(w, BoundaryWarning) for p in plan.plans for w in p.warnings)
 
 
 def test_cli_plans_a_fleet(tmp_path, capsys):

@@ -26,7 +26,6 @@ from .errors import InputError, OptionError
 
 if TYPE_CHECKING:
     from .camera import Camera
-    from .mission.waypoints import WaypointLimit
 
 #: What a path's cost counts.
 OBJECTIVES = ("turns", "weighted", "time")
@@ -162,6 +161,19 @@ def check_terrain(tolerance_m, min_clearance_m, frame: str) -> None:
 
 
 # ------------------------------------------------------------------ the options
+@dataclass(frozen=True)
+class WaypointLimit:
+    """At most ``waypoints`` waypoints (between take-off and landing) in a mission or sortie, for the file ``who`` names.
+
+    A ground station's file may hold only so many (Litchi's 99): the
+    plan cuts a mission into sorties within it, or refuses it.
+    ``who`` completes the refusal: "the mission has N waypoints, more than {who}".
+    """
+
+    waypoints: int
+    who: str
+
+
 @dataclass(frozen=True)
 class TerrainOptions:
     """Terrain following: the altitude becomes the height above the ground of a DEM (:mod:`aerocover.terrain`).

@@ -17,6 +17,7 @@ from ..cost import CostModel
 from ..errors import BoundaryWarning, InputError, NoFlyWarning, SmallFieldWarning, ViewsWarning
 from ..field import Field
 from ..field.gridding import AngleChoice, FieldGrid, coverage
+from ..options import WaypointLimit
 from ..terrain import TerrainFollowing
 from ..views import Samples, ViewStats, count_views, field_samples, view_stats
 from .detour import add_detours
@@ -26,7 +27,7 @@ from .plan import FieldPlan
 from .replay import Photos, replay
 from .route import Route
 from .sorties import follow_sorties
-from .waypoints import TERRAIN, WaypointLimit, Waypoints
+from .waypoints import TERRAIN, Waypoints
 from .waypoints import build as build_waypoints
 
 log = logging.getLogger(__name__)

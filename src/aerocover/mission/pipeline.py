@@ -15,7 +15,7 @@ of its own:
 5. the files (:mod:`.export`), every one written atomically: all appear or none; the printed summary
    (:mod:`.report`).
 
-With a DEM (``dem``), the altitude is the height above the ground:
+With a DEM (``terrain``, a :class:`~aerocover.options.TerrainOptions`), the altitude is the height above the ground:
 :mod:`aerocover.terrain` reads the ground, gives every waypoint its
 altitude, adds waypoints where a leg would depart from the height by more
 than the tolerance, and times the flight with its climbs and descents; the
@@ -25,8 +25,11 @@ time. Without one, nothing of it runs.
 The names this module held before it was split into stages are imported here from theirs, so that old imports
 keep working.
 
->>> plan = plan_field("examples/fr_vineyard_rpg2022_857.geojson", camera="phantom4rtk",
-...                   altitude_m=60, planner="exact")          # doctest: +SKIP
+>>> options = PlanOptions(camera="phantom4rtk", altitude_m=60)
+>>> plan = plan_field("examples/fr_vineyard_rpg2022_846.geojson", options,
+...                   takeoff="3.19680,43.38079")              # doctest: +SKIP
+>>> plan = plan_field("examples/fr_vineyard_rpg2022_846.geojson", camera="phantom4rtk", altitude_m=60,  # by keywords
+...                   takeoff="3.19680,43.38079")              # doctest: +SKIP
 >>> write_outputs(plan, "out")                                 # doctest: +SKIP
 """
 

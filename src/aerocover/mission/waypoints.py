@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..options import STYLES, check_style  # noqa: F401 - by their old path here
+from ..options import STYLES, WaypointLimit, check_style  # noqa: F401 - by their old path here
 
 #: What a waypoint does with the camera: nothing, one shot, start shooting by distance (with a first shot),
 #: stop (with a last shot), or resume shooting by distance without a shot (a sortie that goes on with a run
@@ -112,19 +112,6 @@ class Waypoints:
 
 #: Mission items besides the waypoints': home, take-off, speed, the approach above the landing point, land.
 FIXED_ITEMS = 5
-
-
-@dataclass(frozen=True)
-class WaypointLimit:
-    """At most ``waypoints`` waypoints (between take-off and landing) in a mission or sortie, for the file ``who`` names.
-
-    A ground station's file may hold only so many (Litchi's 99): the
-    pipeline cuts a mission into sorties within it, or refuses it.
-    ``who`` completes the refusal: "the mission has N waypoints, more than {who}".
-    """
-
-    waypoints: int
-    who: str
 
 
 def shoots(action: np.ndarray) -> np.ndarray:

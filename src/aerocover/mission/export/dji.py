@@ -92,9 +92,9 @@ from xml.sax.saxutils import escape
 import numpy as np
 
 from ...errors import InputError
+from ...options import WaypointLimit
 from ..runs import Path, collinear, held_headings, leg_lengths, mission_path, wrap180
 from ..stations import describe_dji as describe  # the summary's part (:mod:`..stations`), by its old name
-from ..waypoints import WaypointLimit
 
 if TYPE_CHECKING:
     from ...camera import Drone

@@ -49,9 +49,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ...errors import InputError
+from ...options import WaypointLimit
 from ..runs import bearings, held_headings, mission_path
 from ..stations import describe_litchi as describe  # the summary's part (:mod:`..stations`), by its old name
-from ..waypoints import WaypointLimit
 
 if TYPE_CHECKING:
     from ..model import Mission

@@ -18,9 +18,8 @@ from ...camera import Camera, camera_from_arg
 from ...errors import InputError
 from ...field import Field
 from ...io import AtomicDir, OutputFolder, write_bytes_atomic, write_text_atomic, write_with_atomic
-from ...options import DRONE_OUTPUTS, OUTPUTS
+from ...options import DRONE_OUTPUTS, OUTPUTS, WaypointLimit
 from ..plan import FieldPlan
-from ..waypoints import WaypointLimit
 
 log = logging.getLogger(__name__)
 
