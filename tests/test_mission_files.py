@@ -424,6 +424,8 @@ def hole_crossings_of(plan) -> int:
 def test_max_items_refuses_with_one_line(tmp_path):
     from aerocover.errors import InputError
 
-    with pytest.raises(InputError, match=r"mission items, more than --max-items 20 .*per-cell waypoints take two items"):
+    # the library names its parameters; the command line says its flags (tests/test_bad_inputs.py)
+    with pytest.raises(InputError, match=r"mission items, more than max_items 20 .*per-cell waypoints take two items a"
+                                         r' photo, waypoints="compact" far fewer'):
         plan_field(HOLES, camera="phantom4rtk", altitude_m=80, pattern="lawnmower", takeoff=TAKEOFF,
                    waypoints="per-cell", max_items=20)

@@ -126,3 +126,31 @@ def test_warnings_are_told_apart_by_their_class_and_read_as_their_text():
     assert w == "reading the boundary: removed 1 repeated vertice" and json.dumps([w]) == json.dumps([str(w)])
     named = w.reworded(f"uav1: {w}")
     assert isinstance(named, BoundaryWarning) and named == "uav1: reading the boundary: removed 1 repeated vertice"
+
+
+def test_the_refusals_of_a_mission_say_the_flags_as_before():
+    # the texts the command line printed before the library named its parameters
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from aerocover.errors import said
+    from aerocover.mission.assemble import check_items, check_waypoints
+    from aerocover.mission.waypoints import TERRAIN
+    from aerocover.options import FLAGS, WaypointLimit
+
+    mission = SimpleNamespace(item_count=30, style="per-cell", cells=np.array([0, TERRAIN, TERRAIN, 1]),
+                              lonlat=np.zeros((120, 2)))
+    with pytest.raises(InputError) as items:
+        check_items(mission, 20, "the vineyard's mission")
+    assert said(items.value, FLAGS) == (
+        "the vineyard's mission has 30 mission items, more than --max-items 20 that the autopilot stores; per-cell"
+        " waypoints take two items a photo, --waypoints compact far fewer; 2 of its waypoints follow the terrain,"
+        " fewer with a larger --terrain-tolerance; fly higher, split the field among vehicles (--uav) or raise"
+        " --max-items if the autopilot stores more")
+    assert "max_items 20" in str(items.value) and "--" not in str(items.value)
+    with pytest.raises(InputError) as waypoints:
+        check_waypoints(mission, WaypointLimit(99, "the 99 a Litchi mission holds"))
+    assert said(waypoints.value, FLAGS) == (
+        "the mission has 120 waypoints, more than the 99 a Litchi mission holds; --waypoints compact needs far fewer;"
+        " --split cuts it into sorties that each fit")

@@ -34,13 +34,19 @@ class InputError(AerocoverError, ValueError):
 class OptionError(InputError):
     """Bad input about options, which its text names by their parameters (``max_items must be ...``).
 
-    ``options`` are the parameters the text names; :meth:`naming` gives the
-    text with other names for them, as the command line says them by its
-    flags (:data:`aerocover.options.FLAGS`).
+    ``options`` are the words of the text that name parameters, each as it
+    stands there: alone (``max_items``) or with a value
+    (``waypoints="compact"``, ``split_missions=True``). :meth:`naming` gives
+    the text with other names for them, as the command line says them by its
+    flags (:data:`aerocover.options.FLAGS`): ``--waypoints compact``,
+    ``--split``.
 
     >>> e = OptionError("max_items must be a whole number of at least 8, not 5", "max_items")
     >>> e.naming({"max_items": "--max-items"})
     '--max-items must be a whole number of at least 8, not 5'
+    >>> e = OptionError('per-cell waypoints: waypoints="compact" needs fewer', 'waypoints="compact"')
+    >>> e.naming({"waypoints": "--waypoints"})
+    'per-cell waypoints: --waypoints compact needs fewer'
     """
 
     def __init__(self, text: str, *options: str):
@@ -49,8 +55,10 @@ class OptionError(InputError):
 
     def naming(self, names: Mapping[str, str]) -> str:
         text = str(self)
-        for option in self.options:
-            text = re.sub(rf"(?<![\w-]){re.escape(option)}(?![\w-])", lambda _: names.get(option, option), text)
+        for words in self.options:
+            option, _, value = words.partition("=")
+            said = names.get(option, option) + ("" if value in ("", "True") else " " + value.strip('"'))
+            text = re.sub(rf"(?<![\w-]){re.escape(words)}(?![\w-])", lambda _: said, text)
         return text
 
 

@@ -92,6 +92,10 @@ FLAGS = {
     "frame": "--altitude-frame",
     "tolerance_m": "--terrain-tolerance",
     "min_clearance_m": "--min-clearance",
+    "terrain_tolerance_m": "--terrain-tolerance",
+    "waypoints": "--waypoints",
+    "split_missions": "--split",
+    "plan_fleet_field": "--uav",  # a fleet: the command line's vehicles
 }
 
 #: The outputs only some drones fly: in ``all`` where the camera preset's drone does (:func:`parse_formats`).

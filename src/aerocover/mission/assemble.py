@@ -14,7 +14,7 @@ import shapely
 
 from ..camera import Survey
 from ..cost import CostModel
-from ..errors import BoundaryWarning, InputError, NoFlyWarning, SmallFieldWarning, ViewsWarning
+from ..errors import BoundaryWarning, NoFlyWarning, OptionError, SmallFieldWarning, ViewsWarning
 from ..field import Field
 from ..field.gridding import AngleChoice, FieldGrid, coverage
 from ..options import WaypointLimit
@@ -245,23 +245,25 @@ def check_items(mission: Mission, max_items: int | None, what: str = "the missio
     """Refuse a mission the autopilot cannot store (more than ``max_items`` items, home included)."""
     n = mission.item_count
     if max_items is not None and n > max_items:
-        hint = "; per-cell waypoints take two items a photo, --waypoints compact far fewer" if mission.style == "per-cell" else ""
+        hint = '; per-cell waypoints take two items a photo, waypoints="compact" far fewer' if mission.style == "per-cell" else ""
         added = int((mission.cells == TERRAIN).sum())
         if added:
-            hint += f"; {added} of its waypoints follow the terrain, fewer with a larger --terrain-tolerance"
-        raise InputError(
-            f"{what} has {n} mission items, more than --max-items {max_items} that the autopilot stores{hint};"
-            " fly higher, split the field among vehicles (--uav) or raise --max-items if the autopilot stores more"
+            hint += f"; {added} of its waypoints follow the terrain, fewer with a larger terrain_tolerance_m"
+        raise OptionError(
+            f"{what} has {n} mission items, more than max_items {max_items} that the autopilot stores{hint};"
+            " fly higher, split the field among vehicles (plan_fleet_field) or raise max_items if the autopilot stores more",
+            "max_items", 'waypoints="compact"', "terrain_tolerance_m", "plan_fleet_field",
         )
 
 
 def check_waypoints(mission: Mission, limit: WaypointLimit | None, what: str = "the mission") -> None:
-    """Refuse a mission of more waypoints than a ground station's file holds (``limit``), naming ``--split``."""
+    """Refuse a mission of more waypoints than a ground station's file holds (``limit``), naming ``split_missions``."""
     n = len(mission.lonlat)
     if limit is None or n <= limit.waypoints:
         return
-    hint = "; --waypoints compact needs far fewer" if mission.style == "per-cell" else ""
-    raise InputError(f"{what} has {n} waypoints, more than {limit.who}{hint}; --split cuts it into sorties that each fit")
+    hint = '; waypoints="compact" needs far fewer' if mission.style == "per-cell" else ""
+    raise OptionError(f"{what} has {n} waypoints, more than {limit.who}{hint}; split_missions=True cuts it into sorties"
+                      " that each fit", 'waypoints="compact"', "split_missions=True")
 
 
 def mission_views(fld: Field, surv: Survey, missions) -> tuple[Photos, Samples, np.ndarray]:
