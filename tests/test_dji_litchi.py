@@ -599,8 +599,13 @@ def test_dji_limits_on_a_mission(m3m):
     lon = m.lonlat[0, 0] + np.arange(k) * 1e-5
     big = replace(m, lonlat=np.column_stack((lon, np.full(k, m.lonlat[0, 1]))), cells=np.arange(k),
                   action=np.zeros(k, dtype=np.int8), step_m=np.zeros(k), shots_lonlat=np.zeros((0, 2)))
-    with pytest.raises(InputError, match=r"65535 a DJI wayline holds; --split"):
+    with pytest.raises(InputError, match=r"65535 a DJI wayline holds; split_missions=True") as e:
         dji.kmz_bytes(big, drone=drone)
+    from aerocover.errors import said
+    from aerocover.options import FLAGS
+
+    assert said(e.value, FLAGS).startswith("--format dji: the wayline has 65536 points")  # the command line's words
+    assert said(e.value, FLAGS).endswith("65535 a DJI wayline holds; --split cuts the mission into sorties that each fit")
     smaller = replace(big, lonlat=big.lonlat[:-1], cells=big.cells[:-1], action=big.action[:-1], step_m=big.step_m[:-1])
     assert dji.wayline(smaller, drone).lonlat.shape == (k, 2)  # one fewer fits
 

@@ -154,3 +154,15 @@ def test_the_refusals_of_a_mission_say_the_flags_as_before():
     assert said(waypoints.value, FLAGS) == (
         "the mission has 120 waypoints, more than the 99 a Litchi mission holds; --waypoints compact needs far fewer;"
         " --split cuts it into sorties that each fit")
+
+
+def test_a_format_the_drone_does_not_fly_is_refused_by_its_flag_on_the_command_line():
+    from aerocover.errors import said
+    from aerocover.mission import parse_formats
+    from aerocover.options import FLAGS
+
+    with pytest.raises(InputError) as e:
+        parse_formats("plan,dji", "phantom4rtk")
+    assert str(e.value).startswith('formats="dji": camera phantom4rtk flies no DJI wayline file: ')
+    assert said(e.value, FLAGS).startswith("--format dji: camera phantom4rtk flies no DJI wayline file: ")
+    assert said(e.value, FLAGS).endswith("; presets that do: zenmuse-p1-35, mavic3e, mavic3m, mavic3m-ms, matrice4e")

@@ -96,6 +96,8 @@ FLAGS = {
     "waypoints": "--waypoints",
     "split_missions": "--split",
     "plan_fleet_field": "--uav",  # a fleet: the command line's vehicles
+    "formats": "--format",
+    "speed": "--speed",
 }
 
 #: The outputs only some drones fly: in ``all`` where the camera preset's drone does (:func:`parse_formats`).

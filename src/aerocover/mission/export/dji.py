@@ -91,7 +91,7 @@ from xml.sax.saxutils import escape
 
 import numpy as np
 
-from ...errors import InputError
+from ...errors import OptionError
 from ...options import WaypointLimit
 from ..runs import Path, collinear, held_headings, leg_lengths, mission_path, wrap180
 from ..stations import describe_dji as describe  # the summary's part (:mod:`..stations`), by its old name
@@ -112,6 +112,8 @@ MAX_POINTS = 65535
 WAYPOINT_LIMIT = WaypointLimit(MAX_POINTS - 2, f"the {MAX_POINTS} points of a DJI wayline")
 #: Speeds DJI's wayline files fly, m/s (WPML ``autoFlightSpeed``, ``waypointSpeed``, ``globalTransitionalSpeed``).
 SPEED_RANGE_M_S = (1.0, 15.0)
+#: How its refusals name the format asked (the command line's ``--format dji``).
+DJI = 'formats="dji"'
 #: Heights above the take-off point aerocover writes, m (see the module).
 HEIGHT_RANGE_M = (-200.0, 1500.0)
 #: ``takeOffSecurityHeight``, m above the take-off point: DJI Pilot 2's default; WPML allows [2, 1500].
@@ -140,7 +142,7 @@ def no_wpml_drone(camera) -> str:
     why = drone.note if drone is not None and drone.note else (
         "it is on no drone that DJI Pilot 2 or FlightHub 2 flies (the preset names no DJI drone)")
     ok = [c.name for c in presets().values() if c.drone is not None and c.drone.flies_wpml]
-    return f"--format dji: camera {camera.name} flies no DJI wayline file: {why}; presets that do: {', '.join(ok)}"
+    return f"{DJI}: camera {camera.name} flies no DJI wayline file: {why}; presets that do: {', '.join(ok)}"
 
 
 @dataclass(frozen=True)
@@ -184,23 +186,24 @@ def _num(v: float, digits: int = 3) -> str:
 def wayline(mission: "Mission", drone: "Drone", *, geoid_height_m: float | None = None) -> Wayline:
     """The wayline of ``mission`` on ``drone``, checked against DJI's limits (:class:`InputError` if over one)."""
     if drone is None or not drone.flies_wpml:
-        raise InputError("--format dji: the camera's drone flies no DJI wayline file (no WPML drone enums)")
+        raise OptionError(f"{DJI}: the camera's drone flies no DJI wayline file (no WPML drone enums)", DJI)
     lo, hi = SPEED_RANGE_M_S
     speed = float(mission.speed_m_s)
     if not lo <= speed <= hi:
-        raise InputError(f"--format dji: DJI's waylines fly {lo:g} to {hi:g} m/s (WPML autoFlightSpeed), not --speed {speed:g}")
+        raise OptionError(f"{DJI}: DJI's waylines fly {lo:g} to {hi:g} m/s (WPML autoFlightSpeed), not speed {speed:g}",
+                          DJI, "speed")
     path = mission_path(mission)
     n = len(path)
     if n > MAX_POINTS:
-        raise InputError(f"--format dji: the wayline has {n} points, more than the {MAX_POINTS} a DJI wayline holds;"
-                         " --split cuts the mission into sorties that each fit")
+        raise OptionError(f"{DJI}: the wayline has {n} points, more than the {MAX_POINTS} a DJI wayline holds;"
+                          " split_missions=True cuts the mission into sorties that each fit", DJI, "split_missions=True")
     if n < 2:
-        raise InputError("--format dji: a DJI wayline needs at least 2 points")
+        raise OptionError(f"{DJI}: a DJI wayline needs at least 2 points", DJI)
     rel = path.height_m
     hlo, hhi = HEIGHT_RANGE_M
     if not (np.isfinite(rel).all() and rel.min() >= hlo and rel.max() <= hhi):
-        raise InputError(f"--format dji: heights {rel.min():.1f} to {rel.max():.1f} m above the take-off point, outside the"
-                         f" {hlo:g} to {hhi:g} m aerocover writes into a DJI wayline")
+        raise OptionError(f"{DJI}: heights {rel.min():.1f} to {rel.max():.1f} m above the take-off point, outside"
+                          f" the {hlo:g} to {hhi:g} m aerocover writes into a DJI wayline", DJI)
     from ..model import FRAME_GLOBAL
 
     if mission.frame == FRAME_GLOBAL and geoid_height_m is not None:
@@ -407,7 +410,7 @@ def _resolve(plan_or_mission, drone, geoid_height_m):
     if drone is None and survey is not None:
         drone = survey.camera.drone
         if drone is None or not drone.flies_wpml:
-            raise InputError(no_wpml_drone(survey.camera))
+            raise OptionError(no_wpml_drone(survey.camera), DJI)
     if geoid_height_m is None:
         geoid_height_m = (getattr(plan_or_mission, "options", None) or {}).get("geoid_height_m")
     return mission, drone, geoid_height_m

@@ -48,7 +48,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ...errors import InputError
+from ...errors import OptionError
 from ...options import WaypointLimit
 from ..runs import bearings, held_headings, mission_path
 from ..stations import describe_litchi as describe  # the summary's part (:mod:`..stations`), by its old name
@@ -61,6 +61,8 @@ MAX_ROWS = 99
 WAYPOINT_LIMIT = WaypointLimit(MAX_ROWS - 2, f"the {MAX_ROWS} waypoints of a Litchi mission (two kept for the landing"
                                             " point and a resumed run)")
 ALTITUDE_RANGE_M = (-200.0, 500.0)
+#: How its refusals name the format asked (the command line's ``--format litchi``).
+LITCHI = 'formats="litchi"'
 MAX_SPEED_M_S = 15.0
 GIMBAL_PITCH_DEG = -90
 ACTIONS = 15
@@ -82,20 +84,22 @@ def rows(mission: "Mission") -> list[list[str]]:
     """The CSV's rows (without the header), checked against Litchi's limits (:class:`InputError` if over one)."""
     speed = float(mission.speed_m_s)
     if not 0 < speed <= MAX_SPEED_M_S:
-        raise InputError(f"--format litchi: Litchi flies waypoint missions at up to {MAX_SPEED_M_S:g} m/s, not --speed {speed:g}")
+        raise OptionError(f"{LITCHI}: Litchi flies waypoint missions at up to {MAX_SPEED_M_S:g} m/s, not speed {speed:g}",
+                          LITCHI, "speed")
     path = mission_path(mission, restart=True)
     n = len(path)
     if n > MAX_ROWS:
         added = int((path.source < 0).sum()) - 1
         why = (f" ({added} added where photo runs resume their intervals after the terrain's waypoints; a larger"
-               " --terrain-tolerance needs fewer)" if added > 1 else "")
-        raise InputError(f"--format litchi: the mission has {n} waypoints with the one above the landing point{why}, more"
-                         f" than the {MAX_ROWS} of a Litchi mission; --split cuts it into sorties that each fit")
+               " terrain_tolerance_m needs fewer)" if added > 1 else "")
+        raise OptionError(f"{LITCHI}: the mission has {n} waypoints with the one above the landing point{why}, more"
+                          f" than the {MAX_ROWS} of a Litchi mission; split_missions=True cuts it into sorties that each fit",
+                          LITCHI, "terrain_tolerance_m", "split_missions=True")
     lo, hi = ALTITUDE_RANGE_M
     z = path.height_m
     if not (np.isfinite(z).all() and z.min() >= lo and z.max() <= hi):
-        raise InputError(f"--format litchi: altitudes {z.min():.1f} to {z.max():.1f} m above the take-off point, outside"
-                         f" Litchi's {lo:g} to {hi:g} m")
+        raise OptionError(f"{LITCHI}: altitudes {z.min():.1f} to {z.max():.1f} m above the take-off point, outside"
+                          f" Litchi's {lo:g} to {hi:g} m", LITCHI)
     held = held_headings(mission, path)  # the grid's bearing, or each parcel's on a tour
     heading = held if held is not None else bearings(path.lonlat)
     interval = np.full(n, -1.0)

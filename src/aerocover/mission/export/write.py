@@ -15,7 +15,7 @@ from typing import Iterable
 import shapely
 
 from ...camera import Camera, camera_from_arg
-from ...errors import InputError
+from ...errors import InputError, OptionError
 from ...field import Field
 from ...io import AtomicDir, OutputFolder, write_bytes_atomic, write_text_atomic, write_with_atomic
 from ...options import DRONE_OUTPUTS, OUTPUTS, WaypointLimit
@@ -43,12 +43,12 @@ def parse_formats(value: str | Iterable[str] | None, camera: Camera | str | None
     if bad or not names:
         raise InputError(f"unknown output format {', '.join(bad) or '(none)'}; choose from {', '.join(OUTPUTS)} or all")
     if "dji" in names and cam is not None and not (drone is not None and drone.flies_wpml):
-        raise InputError(no_wpml_drone(cam))
+        raise OptionError(no_wpml_drone(cam), 'formats="dji"')
     return [n for n in OUTPUTS if n in names]
 
 
 def no_wpml_drone(cam: Camera) -> str:
-    """Why ``--format dji`` is refused for ``cam``: its drone flies no DJI wayline file (:func:`.dji.no_wpml_drone`)."""
+    """Why ``formats="dji"`` is refused for ``cam``: its drone flies no DJI wayline file (:func:`.dji.no_wpml_drone`)."""
     from .dji import no_wpml_drone as why
 
     return why(cam)
