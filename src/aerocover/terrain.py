@@ -55,9 +55,9 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from .errors import InputError
+from .errors import InputError, OptionError
 from .flight import FlightModel
-from .options import FRAMES, TOLERANCE_M
+from .options import FRAMES, MIN_TOLERANCE_M, TOLERANCE_M, check_terrain  # noqa: F401 - MIN_TOLERANCE_M by its old path
 
 __all__ = ["Terrain", "TerrainFollowing", "TerrainFlight", "read_dem", "FRAMES", "SPEED_UP", "SPEED_DOWN"]
 
@@ -67,9 +67,6 @@ SPEED_DOWN = 1.5
 
 #: Metres between the samples of a leg's ground profile, at most.
 PROFILE_STEP_M = 1.0
-
-#: Least tolerance between the flight and the height asked above the ground, metres.
-MIN_TOLERANCE_M = 0.5
 
 #: Elevations outside this range are taken for an undeclared nodata value (SRTM's -32768, say).
 PLAUSIBLE_M = (-500.0, 9000.0)
@@ -436,37 +433,6 @@ class TerrainFollowing:
             source.append(i + 1)
         return np.array(out), np.array(source, dtype=np.int64), np.array(z)
 
-    def waypoints(self, wps, takeoff_xy, landing_xy):
-        """``wps`` (:class:`~aerocover.mission.waypoints.Waypoints`) with the terrain's waypoints added.
-
-        The legs from the take-off point and to the landing point included;
-        added waypoints have cell :data:`~aerocover.mission.waypoints.TERRAIN`
-        and no camera action, and a photo run goes on across them (the
-        camera shoots by distance, whatever the waypoints).
-        """
-        from .mission.waypoints import NONE, TERRAIN, Waypoints
-
-        pts = np.vstack([np.asarray(takeoff_xy, dtype=float).reshape(1, 2), wps.xy.reshape(-1, 2),
-                         np.asarray(landing_xy, dtype=float).reshape(1, 2)])
-        flown, source = self.polyline(pts)
-        flown, source = flown[1:-1], source[1:-1]
-        if len(flown) == len(wps):
-            return wps
-        added = source < 0
-        idx = np.where(added, 0, source - 1)
-        cells = np.where(added, TERRAIN, wps.cells[idx]).astype(np.int64)
-        action = np.where(added, NONE, wps.action[idx]).astype(np.int8)
-        step = np.where(added, 0.0, wps.step_m[idx])
-        # each new leg belongs to the old leg that starts at the last old waypoint before it
-        last_old = np.maximum.accumulate(np.where(added, -1, source - 1))
-        k = len(wps)
-        jump = np.zeros(max(len(flown) - 1, 0), dtype=bool)
-        if len(wps.jump):
-            o = last_old[:-1]
-            inside = (o >= 0) & (o < k - 1)
-            jump[inside] = wps.jump[o[inside]]
-        return Waypoints(flown, cells, action, step, jump, wps.shots, wps.shots_xy, wps.style, wps.held)
-
     def clearance(self, points, amsl) -> tuple[float, float]:
         """Least and greatest height above the ground along a flown polyline, sampled every ``step_m``."""
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
@@ -508,22 +474,17 @@ def _split(t: np.ndarray, g: np.ndarray, za: float, zb: float, h: float, lo: flo
 
 
 def check_following(height_m: float, tolerance_m, min_clearance_m, frame: str) -> None:
-    """Refuse a tolerance, clearance or frame that cannot work, in one line naming the option."""
-    if frame not in FRAMES:
-        raise InputError(f"--altitude-frame must be one of {', '.join(FRAMES)}, not {frame!r}")
-    if isinstance(tolerance_m, bool) or not isinstance(tolerance_m, (int, float)) or not math.isfinite(tolerance_m) \
-            or tolerance_m < MIN_TOLERANCE_M:
-        raise InputError(f"--terrain-tolerance must be at least {MIN_TOLERANCE_M:g} m, not {tolerance_m!r}")
+    """Refuse a tolerance, clearance or frame that cannot work, in one line naming the option: each on its own
+    (:func:`aerocover.options.check_terrain`), then against the height above the ground."""
+    check_terrain(tolerance_m, min_clearance_m, frame)
     if tolerance_m >= height_m:
-        raise InputError(f"--terrain-tolerance {tolerance_m:g} m must be less than the height above the ground, {height_m:g} m")
-    if min_clearance_m is not None:
-        if isinstance(min_clearance_m, bool) or not isinstance(min_clearance_m, (int, float)) \
-                or not math.isfinite(min_clearance_m) or min_clearance_m <= 0:
-            raise InputError(f"--min-clearance must be positive metres, not {min_clearance_m!r}")
-        if min_clearance_m >= height_m:
-            raise InputError(
-                f"--min-clearance {min_clearance_m:g} m must be less than the height above the ground, {height_m:g} m"
-            )
+        raise OptionError(f"tolerance_m {tolerance_m:g} m must be less than the height above the ground, {height_m:g} m",
+                          "tolerance_m")
+    if min_clearance_m is not None and min_clearance_m >= height_m:
+        raise OptionError(
+            f"min_clearance_m {min_clearance_m:g} m must be less than the height above the ground, {height_m:g} m",
+            "min_clearance_m",
+        )
 
 
 # ------------------------------------------------------------------ timing

@@ -149,7 +149,7 @@ _LOCK = threading.Lock()
 #: What every parcel's planning imports, loaded once by the fork server rather than in each parcel's process
 #: (two to three seconds a parcel otherwise, more than the planning of a small parcel takes); the planners too.
 PRELOAD = ("aerocover.batch.task", "aerocover.mission.pipeline", "aerocover.bounds", "aerocover.views", "aerocover.fleet",
-           "aerocover.mission.qgc", "aerocover.mission.wpl")
+           "aerocover.mission.export.qgc", "aerocover.mission.export.wpl")
 
 
 def _context():
@@ -205,13 +205,24 @@ def _run_here(parcel, job: Job, t0: float) -> dict:
 
 
 def _line(e: Exception) -> str:
-    from ..errors import AerocoverError, NoPathError
+    """The row's error: the command line's words, its flags for the options (a batch is planned from them)."""
+    from ..errors import AerocoverError, NoPathError, said
+    from ..options import FLAGS
 
     if isinstance(e, NoPathError):
         return f"no coverage path: {e.reason}"
     if isinstance(e, AerocoverError):
-        return str(e).splitlines()[0] if str(e) else e.__class__.__name__
+        text = said(e, FLAGS)
+        return text.splitlines()[0] if text else e.__class__.__name__
     return f"{e.__class__.__name__}: {str(e).splitlines()[0] if str(e) else ''}".rstrip(": ")
+
+
+def job_options(job: Job):
+    """The :class:`~aerocover.options.PlanOptions` and :class:`~aerocover.options.TerrainOptions` of every parcel, from
+    the keywords the batch's fingerprint is taken of (the parcel's field is given, not read: no ``exclude``)."""
+    from ..options import plan_options
+
+    return plan_options(None, None, {k: v for k, v in job.plan_kwargs.items() if k not in ("repair", "exclude", "dem_sha256")})
 
 
 def _plan_and_write(parcel, job: Job, t0: float) -> dict:
@@ -224,8 +235,8 @@ def _plan_and_write(parcel, job: Job, t0: float) -> dict:
                           repair=bool(job.plan_kwargs.get("repair")))
     if job.dry_run:
         return _grid_row(parcel, field, job, t0)
-    kwargs = {k: v for k, v in job.plan_kwargs.items() if k not in ("repair", "exclude", "dem_sha256")}
-    plan = plan_field(field, takeoff=parcel.takeoff, landing=parcel.landing, **kwargs)
+    options, terrain = job_options(job)
+    plan = plan_field(field, options, takeoff=parcel.takeoff, landing=parcel.landing, terrain=terrain)
     folder = Path(job.out) / parcel.id
     faults = folder_faults(folder) if (folder / RECORD).is_file() else []
     kept = set_aside(folder) if folder.is_dir() else []
@@ -266,13 +277,12 @@ def _row(parcel, s: dict, seconds: float) -> dict:
 def _grid_row(parcel, field, job: Job, t0: float) -> dict:
     """A dry run: the parcel read and gridded as planning would, nothing planned or written."""
     from ..cost import make_flight
-    from ..mission.pipeline import lay_grid, survey_for
+    from ..mission.choose import lay_grid
+    from ..mission.points import survey_for
 
-    k = job.plan_kwargs
-    surv = survey_for(k.get("camera", "phantom4rtk"), k.get("altitude_m"), k.get("gsd_cm"), k.get("front_overlap", 75.0),
-                      k.get("side_overlap", 70.0), k.get("allow_high", False))
-    flight = make_flight(k.get("flight_model", "arducopter"), k.get("speed", 5.0), k.get("accel"))
-    fg, _ = lay_grid(field, surv, k.get("grid_angle", "auto"), flight, connectivity=k.get("connectivity", 8),
-                     max_cells=k.get("max_cells", 5000), cells=k.get("cells", "photos"))
+    o, _ = job_options(job)
+    surv = survey_for(o.camera, o.altitude_m, o.gsd_cm, o.front_overlap, o.side_overlap, o.allow_high)
+    flight = make_flight(o.flight_model, o.speed, o.accel)
+    fg, _ = lay_grid(field, surv, o.grid_angle, flight, connectivity=o.connectivity, max_cells=o.max_cells, cells=o.cells)
     return {"id": parcel.id, "number": parcel.number, "name": parcel.name, "status": "gridded",
             "area_ha": round(field.area_ha, 4), "cells": fg.n, "seconds": round(time.perf_counter() - t0, 2), "error": ""}

@@ -264,11 +264,21 @@ def with_progress(progress: "Progress | None", func, *args, **kwargs):
         return func(*args, **kwargs)
 
 
+def plan_options(args: argparse.Namespace, terrain: dict | None = None, extra: dict | None = None):
+    """The :class:`~aerocover.options.PlanOptions` of the options (:func:`survey_options`, and ``extra``), and the
+    :class:`~aerocover.options.TerrainOptions` of ``terrain`` (:func:`terrain_options`), checked."""
+    from ..options import plan_options as make
+
+    keywords = survey_options(args, None)
+    del keywords["callback"]
+    return make(None, None, {**keywords, **(extra or {}), **(terrain or {})})
+
+
 def ground_station_options(args: argparse.Namespace, formats: list[str]) -> dict:
     """What DJI's ground stations need of the plan, checked before planning: the waypoints their files hold
     (cut into sorties with ``--split``), and the speeds they fly."""
     if "dji" in formats or "litchi" in formats:
-        from ..mission import dji, litchi
+        from ..mission.export import dji, litchi
 
         lo, hi = dji.SPEED_RANGE_M_S
         if "dji" in formats and not lo <= args.speed <= hi:
@@ -276,7 +286,7 @@ def ground_station_options(args: argparse.Namespace, formats: list[str]) -> dict
         if "litchi" in formats and not 0 < args.speed <= litchi.MAX_SPEED_M_S:
             raise InputError(f"--format litchi: Litchi flies waypoint missions at up to {litchi.MAX_SPEED_M_S:g} m/s,"
                              f" not --speed {args.speed:g}")
-    from ..mission.pipeline import waypoint_limit
+    from ..mission.export.write import waypoint_limit
 
     limit = waypoint_limit(formats)
     return {"waypoint_limit": limit} if limit is not None else {}

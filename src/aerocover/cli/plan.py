@@ -17,8 +17,8 @@ from pathlib import Path
 from ..options import HOLES, OUTPUTS
 from . import add_verbosity, fleet_runner
 from .options import (Progress, add_fleet_arguments, add_survey_arguments, add_terrain_arguments, check_limits,
-                      ground_station_options, input_files, positive_int, survey_options, terrain_options, wants_fleet,
-                      with_progress)
+                      ground_station_options, input_files, plan_options, positive_int, terrain_options,
+                      wants_fleet, with_progress)
 
 DESCRIPTION = """From a field boundary to the mission files a ground station flies:
 QGroundControl .plan, QGC WPL 110 waypoints, KML, GeoJSON, CSV, map.png and summary.json;
@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
     from ..field import read_field
     from ..io import MANIFEST, FolderLock, OutputFolder, check_path, refuse_inputs
     from ..mission import parse_formats, plan_field, summary_text, write_outputs
-    from ..mission.pipeline import field_identity
+    from ..mission.export.write import field_identity
 
     formats = parse_formats(args.format, args.camera)
     show = args.progress == "always" or (args.progress == "auto" and sys.stderr.isatty() and not args.quiet)
@@ -102,9 +102,9 @@ def run(args: argparse.Namespace) -> int:
             preload_map()
         if fleet:
             return fleet_runner("plan")(args, formats, progress, terrain)
-        kwargs = survey_options(args, progress)
-        kwargs.update(ground_station_options(args, formats))
-        plan = with_progress(progress, plan_field, args.field, takeoff=args.takeoff, landing=args.landing, **kwargs, **terrain)
+        options, following = plan_options(args, terrain, ground_station_options(args, formats))
+        plan = with_progress(progress, plan_field, args.field, options, takeoff=args.takeoff, landing=args.landing,
+                             terrain=following, callback=progress.callback if progress else None)
         write_outputs(plan, args.out, formats, geofence=args.geofence, overwrite=args.overwrite, inputs=args.inputs)
     if args.json:
         json.dump(plan.summary(), sys.stdout, indent=1)

@@ -12,7 +12,7 @@ import json
 import sys
 
 from ..errors import InputError
-from .options import Progress, survey_options, with_progress
+from .options import Progress, plan_options, with_progress
 
 
 def run_fleet(args: argparse.Namespace, formats: list[str], progress=None, terrain: dict | None = None) -> int:
@@ -26,7 +26,9 @@ def run_fleet(args: argparse.Namespace, formats: list[str], progress=None, terra
     vehicles = read_fleet_file(args.fleet) if args.fleet else tuple(parse_uav(u, i + 1) for i, u in enumerate(args.uav))
     if progress is not None:
         progress = Progress(None)  # many planner runs: show the time spent, not one run's limit
-    plan = with_progress(progress, plan_fleet_field, args.field, vehicles, **survey_options(args, progress), **(terrain or {}))
+    options, following = plan_options(args, terrain)
+    plan = with_progress(progress, plan_fleet_field, args.field, vehicles, options, terrain=following,
+                         callback=progress.callback if progress else None)
     write_fleet_outputs(plan, args.out, formats, geofence=args.geofence, overwrite=args.overwrite,
                         inputs=getattr(args, "inputs", ()))
     if args.json:

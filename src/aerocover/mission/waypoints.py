@@ -32,8 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
-from ..options import STYLES
+from ..options import STYLES, WaypointLimit, check_style  # noqa: F401 - by their old path here
 
 #: What a waypoint does with the camera: nothing, one shot, start shooting by distance (with a first shot),
 #: stop (with a last shot), or resume shooting by distance without a shot (a sortie that goes on with a run
@@ -115,19 +114,6 @@ class Waypoints:
 FIXED_ITEMS = 5
 
 
-@dataclass(frozen=True)
-class WaypointLimit:
-    """At most ``waypoints`` waypoints (between take-off and landing) in a mission or sortie, for the file ``who`` names.
-
-    A ground station's file may hold only so many (Litchi's 99): the
-    pipeline cuts a mission into sorties within it, or refuses it.
-    ``who`` completes the refusal: "the mission has N waypoints, more than {who}".
-    """
-
-    waypoints: int
-    who: str
-
-
 def shoots(action: np.ndarray) -> np.ndarray:
     """Whether each camera action takes a photo where it is given (all but :data:`NONE` and :data:`RUN_RESUME`)."""
     action = np.asarray(action)
@@ -143,10 +129,6 @@ def item_count(action: np.ndarray, held: bool = False) -> int:
     return FIXED_ITEMS + int(held) + len(action) * (1 + int(held)) + int((action != NONE).sum())
 
 
-def check_style(style: str) -> str:
-    if style not in STYLES:
-        raise InputError(f"waypoint style must be one of {', '.join(STYLES)}, not {style!r}")
-    return style
 
 
 def same_heading(xy: np.ndarray) -> np.ndarray:
