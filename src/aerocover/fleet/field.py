@@ -98,6 +98,9 @@ class VehicleSpec:
     name: str = ""
 
 
+#: The vehicle a user gives, for one mission or a fleet (``aerocover.Vehicle``).
+Vehicle = VehicleSpec
+
 #: The files a fleet writes beside its vehicles' folders: no vehicle may take one's name.
 FLEET_FILES = ("summary.json", "map.png", ".aerocover.json")
 
