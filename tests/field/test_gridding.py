@@ -80,7 +80,7 @@ def test_cells_overlap_field():
 
 
 def test_max_cells():
-    with pytest.raises(InputError, match=r"would need \d+ cells, more than --max-cells 10"):
+    with pytest.raises(InputError, match=r"would need \d+ cells, more than max_cells 10"):
         grid_field(box(0, 0, 100, 100), (10.0, 10.0), 90.0, max_cells=10)
 
 

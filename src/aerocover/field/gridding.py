@@ -35,7 +35,7 @@ import shapely
 from shapely.geometry import MultiPolygon, Polygon
 
 from ..cost import flight_time
-from ..errors import InputError
+from ..errors import InputError, OptionError
 from ..grid import Grid
 from .completion import complete, lattice_reach
 from .projection import UTMProjection
@@ -295,7 +295,8 @@ def grid_field(
     estimate = (math.ceil((smax - smin) / dx) + 2) * (math.ceil((tmax - tmin) / dy) + 2)
     if max_cells is not None and estimate > 50 * max_cells:
         need = int(local.area / (dx * dy))
-        raise InputError(f"the grid would need about {need} cells, more than --max-cells {max_cells}; fly higher or use a coarser GSD")
+        raise OptionError(f"the grid would need about {need} cells, more than max_cells {max_cells}; fly higher or use a coarser GSD",
+                          "max_cells")
     if phase is not None:
         phases = [tuple(phase)]
     else:
@@ -322,7 +323,7 @@ def grid_field(
         raise EmptyGridError("no photo can see the field: every place one could be taken from lies in a hole or a"
                              " no-fly zone, or within 1 m of one")
     if max_cells is not None and n > max_cells:
-        raise InputError(f"the grid would need {n} cells, more than --max-cells {max_cells}; fly higher or use a coarser GSD")
+        raise OptionError(f"the grid would need {n} cells, more than max_cells {max_cells}; fly higher or use a coarser GSD", "max_cells")
     rows = np.flatnonzero(hit.any(axis=1))
     cols = np.flatnonzero(hit.any(axis=0))
     r0, c0 = rows[0], cols[0]
@@ -534,7 +535,8 @@ def search_grid(
     seconds, cells, fg = seen[best_key]
     fg = replace(fg, inside_share=cell_shares(fg, polygon_m))
     if max_cells is not None and cells > max_cells:
-        raise InputError(f"the grid would need {cells} cells, more than --max-cells {max_cells}; fly higher or use a coarser GSD")
+        raise OptionError(f"the grid would need {cells} cells, more than max_cells {max_cells}; fly higher or use a coarser GSD",
+                          "max_cells")
     tried = tuple((a, per_angle[a][0][0], per_angle[a][0][1]) for a in angles)
     choice = AngleChoice(angle_deg=fg.angle_deg, estimated_time_s=seconds, tried=tried, phase=best_key[1],
                          cells=cells, grids=len(seen))
