@@ -5,8 +5,10 @@ from __future__ import annotations
 import re
 import subprocess
 import sys
-import aerocover
 
+import pytest
+
+import aerocover
 from tests.helpers import EXAMPLE, ROOT
 
 
@@ -43,3 +45,15 @@ def test_the_readmes_example_plans_a_parcel_of_a_geopackage(tmp_path, monkeypatc
     exec(compile(code, "README.md", "exec"), {})
     assert (tmp_path / "out" / "b7" / "mission.plan").is_file()
     assert (tmp_path / "out" / "b7" / "summary.json").is_file()
+
+
+def test_one_vehicle_plans_as_its_take_off_landing_speed_and_endurance():
+    kw = dict(altitude_m=80, planner="construct", work=0.3, grid_angle=0.0, pattern="lawnmower")
+    vehicle = aerocover.Vehicle(takeoff=(3.19680, 43.38079), landing=(3.19636, 43.38180), speed=4.0, endurance_s=600.0)
+    by_vehicle = aerocover.plan_field(EXAMPLE, vehicle=vehicle, **kw)
+    by_words = aerocover.plan_field(EXAMPLE, takeoff=(3.19680, 43.38079), landing=(3.19636, 43.38180), speed=4.0,
+                                    endurance_min=10.0, **kw)
+    assert by_vehicle.summary()["mission"] == by_words.summary()["mission"]
+    assert by_vehicle.waypoints.xy.tolist() == by_words.waypoints.xy.tolist()
+    with pytest.raises(aerocover.InputError, match="not both"):
+        aerocover.plan_field(EXAMPLE, vehicle=vehicle, takeoff=(3.19680, 43.38079), **kw)

@@ -24,10 +24,10 @@ _LAZY = {
     **dict.fromkeys(("Camera", "Survey", "get_camera", "presets", "survey"), "camera"),
     **dict.fromkeys(("CostBreakdown", "CostModel", "FlightModel", "evaluate", "flight_time"), "cost"),
     **dict.fromkeys(("Field", "read_field"), "field"),
-    **dict.fromkeys(("Vehicle", "plan_fleet_field"), "fleet.field"),
+    "plan_fleet_field": "fleet.field",
     "Grid": "grid",
     **dict.fromkeys(("FieldPlan", "plan_field", "summary_text", "write_outputs"), "mission"),
-    **dict.fromkeys(("PlanOptions", "TerrainOptions"), "options"),
+    **dict.fromkeys(("PlanOptions", "TerrainOptions", "Vehicle"), "options"),
     **dict.fromkeys(("Result", "Stop", "available", "solve"), "planners"),
     **dict.fromkeys(("Instance", "Problem", "check_path", "diagnose", "make_problem", "read_instance", "write_instance"),
                     "problem"),
@@ -46,7 +46,6 @@ if TYPE_CHECKING:  # what the names are, for type checkers and editors; at run t
     from .cost import flight_time as flight_time
     from .field import Field as Field
     from .field import read_field as read_field
-    from .fleet.field import Vehicle as Vehicle
     from .fleet.field import plan_fleet_field as plan_fleet_field
     from .grid import Grid as Grid
     from .mission import FieldPlan as FieldPlan
@@ -55,6 +54,7 @@ if TYPE_CHECKING:  # what the names are, for type checkers and editors; at run t
     from .mission import write_outputs as write_outputs
     from .options import PlanOptions as PlanOptions
     from .options import TerrainOptions as TerrainOptions
+    from .options import Vehicle as Vehicle
     from .planners import Result as Result
     from .planners import Stop as Stop
     from .planners import available as available

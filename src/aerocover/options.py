@@ -215,6 +215,32 @@ class TerrainOptions:
 
 
 @dataclass(frozen=True)
+class Vehicle:
+    """One vehicle as the user gives it: for one mission (:func:`aerocover.mission.plan_field`'s ``vehicle``) or
+    each of a fleet's (:func:`aerocover.fleet.field.plan_fleet_field`).
+
+    Parameters
+    ----------
+    takeoff : (lon, lat) or None
+        ``None``: the field's boundary vertex nearest to its centroid.
+    landing : (lon, lat) or None
+        ``None``: the take-off point.
+    speed : float or None
+        Cruise speed in m/s; ``None``: the options' ``speed``.
+    endurance_s : float or None
+        Seconds on one battery, for the sorties; ``None``: the options' ``endurance_min``.
+    name : str
+        A fleet's folder and label for it (default ``uav1``, ``uav2``, ...).
+    """
+
+    takeoff: tuple[float, float] | None = None
+    landing: tuple[float, float] | None = None
+    speed: float | None = None
+    endurance_s: float | None = None
+    name: str = ""
+
+
+@dataclass(frozen=True)
 class PlanOptions:
     """Every option of a field's plan but the field, its take-off and landing points and a DEM, with its default.
 

@@ -62,7 +62,7 @@ from ..mission.replay import Photos
 from ..mission.report import views_lines
 from ..mission.route import plan_route
 from ..mission.waypoints import flown_turns
-from ..options import OUTPUTS, PlanOptions, TerrainOptions, plan_options
+from ..options import OUTPUTS, PlanOptions, TerrainOptions, Vehicle, plan_options
 from ..planners import Stop
 from ..views import Samples, ViewStats, view_stats
 from .model import FleetProblem, make_fleet
@@ -73,33 +73,9 @@ from .report import split_strings
 FIELD_PARAMS = FleetParams(refine_rounds=4, refine_tries=2, candidates=2)
 
 
-@dataclass(frozen=True)
-class VehicleSpec:
-    """One vehicle of a field fleet, as the user gives it.
+#: The name fleets have used for :class:`aerocover.options.Vehicle`.
+VehicleSpec = Vehicle
 
-    Parameters
-    ----------
-    takeoff : (lon, lat) or None
-        ``None``: the field's boundary vertex nearest to its centroid.
-    landing : (lon, lat) or None
-        ``None``: the take-off point.
-    speed : float or None
-        Cruise speed in m/s; ``None``: the fleet's.
-    endurance_s : float or None
-        Seconds on one battery, for the sorties check.
-    name : str
-        Folder and label (default ``uav1``, ``uav2``, ...).
-    """
-
-    takeoff: tuple[float, float] | None = None
-    landing: tuple[float, float] | None = None
-    speed: float | None = None
-    endurance_s: float | None = None
-    name: str = ""
-
-
-#: The vehicle a user gives, for one mission or a fleet (``aerocover.Vehicle``).
-Vehicle = VehicleSpec
 
 #: The files a fleet writes beside its vehicles' folders: no vehicle may take one's name.
 FLEET_FILES = ("summary.json", "map.png", ".aerocover.json")
@@ -109,7 +85,7 @@ def parse_uav(text: str, index: int = 1) -> VehicleSpec:
     """A vehicle from ``LON,LAT`` or ``LON,LAT:LON,LAT`` (take-off:landing).
 
     >>> parse_uav("3.19,43.38:3.20,43.38")
-    VehicleSpec(takeoff=(3.19, 43.38), landing=(3.2, 43.38), speed=None, endurance_s=None, name='uav1')
+    Vehicle(takeoff=(3.19, 43.38), landing=(3.2, 43.38), speed=None, endurance_s=None, name='uav1')
     """
     parts = text.split(":")
     if len(parts) not in (1, 2) or not all(p.strip() for p in parts):

@@ -41,8 +41,9 @@ import time
 from typing import Callable, Sequence
 
 from ..cost import CostModel, make_flight
+from ..errors import InputError
 from ..field import Field
-from ..options import PlanOptions, TerrainOptions, plan_options
+from ..options import PlanOptions, TerrainOptions, Vehicle, plan_options
 from ..terrain import TerrainFlight
 from .assemble import make_field_plan, no_fly_zones
 from .choose import best_route, lay_grid
@@ -77,6 +78,7 @@ def plan_field(
     landing: Sequence[float] | str | None = None,
     terrain: TerrainOptions | None = None,
     callback: Callable[[int, float], None] | None = None,
+    vehicle: Vehicle | None = None,
     **keywords,
 ) -> FieldPlan:
     """Plan a photo-survey mission over a field.
@@ -94,6 +96,9 @@ def plan_field(
         A DEM to follow (:class:`~aerocover.options.TerrainOptions`).
     callback
         For :func:`aerocover.planners.solve`.
+    vehicle : Vehicle, optional
+        The vehicle (:class:`~aerocover.options.Vehicle`, as a fleet's are given), in the place of ``takeoff``
+        and ``landing``; its ``speed`` and ``endurance_s``, where given, in the place of the options'.
     **keywords
         Options by name, in the place of those of ``options``: any field of
         :class:`~aerocover.options.PlanOptions`, and ``dem``,
@@ -106,6 +111,12 @@ def plan_field(
         Bad input, with a one-line reason; nothing is written.
     """
     t0 = time.perf_counter()
+    if vehicle is not None:
+        if takeoff is not None or landing is not None:
+            raise InputError("give the take-off and landing either as the vehicle's or as takeoff and landing, not both")
+        takeoff, landing = vehicle.takeoff, vehicle.landing
+        own = {"speed": vehicle.speed, "endurance_min": None if vehicle.endurance_s is None else vehicle.endurance_s / 60.0}
+        keywords = {**{k: v for k, v in own.items() if v is not None}, **keywords}
     o, terrain = plan_options(options, terrain, keywords)
     surv = survey_for(o.camera, o.altitude_m, o.gsd_cm, o.front_overlap, o.side_overlap, o.allow_high)
     flight = make_flight(o.flight_model, o.speed, o.accel)
