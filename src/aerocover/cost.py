@@ -53,7 +53,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, OptionError
 from .flight import AutopilotModel
 from .flight import FlightModel as AnyFlightModel  # the interface; FlightModel below is the point-mass model
 from .grid import move_codes, turn_steps
@@ -81,13 +81,15 @@ def make_flight(name: str = "arducopter", speed: float = 5.0, accel: float | Non
     if name not in FLIGHT_MODELS:
         raise InputError(f"flight model must be one of {', '.join(FLIGHT_MODELS)}, not {name!r}")
     if not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
-        raise InputError(f"--speed must be a positive number of m/s, not {speed!r}")
+        raise OptionError(f"speed must be a positive number of m/s, not {speed!r}", "speed")
     if speed > MAX_SPEED_M_S:
-        raise InputError(f"--speed {speed:g} m/s is more than the {MAX_SPEED_M_S:g} m/s ArduPilot flies a mission at (WPNAV_SPEED)")
+        raise OptionError(f"speed {speed:g} m/s is more than the {MAX_SPEED_M_S:g} m/s ArduPilot flies a mission at (WPNAV_SPEED)",
+                          "speed")
     if accel is not None and not (isinstance(accel, (int, float)) and math.isfinite(accel) and accel > 0):
-        raise InputError(f"--accel must be a positive number of m/s2, not {accel!r}")
+        raise OptionError(f"accel must be a positive number of m/s2, not {accel!r}", "accel")
     if accel is not None and accel > MAX_ACCEL_M_S2:
-        raise InputError(f"--accel {accel:g} m/s2 is more than the {MAX_ACCEL_M_S2:g} m/s2 ArduPilot accelerates at in a mission (WPNAV_ACCEL)")
+        raise OptionError(f"accel {accel:g} m/s2 is more than the {MAX_ACCEL_M_S2:g} m/s2 ArduPilot accelerates at in a mission"
+                          " (WPNAV_ACCEL)", "accel")
     kw = {"speed": float(speed)}
     if accel is not None:
         kw["accel"] = float(accel)

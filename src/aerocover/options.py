@@ -98,6 +98,8 @@ FLAGS = {
     "plan_fleet_field": "--uav",  # a fleet: the command line's vehicles
     "formats": "--format",
     "speed": "--speed",
+    "accel": "--accel",
+    "repair": "--repair",
 }
 
 #: The outputs only some drones fly: in ``all`` where the camera preset's drone does (:func:`parse_formats`).

@@ -200,7 +200,11 @@ def test_self_intersection_says_where_and_repair(tmp_path):
     with pytest.raises(InputError) as e:
         read_field(p)
     msg = str(e.value)
-    assert "self-intersection at lon 3.80123" in msg and "--repair" in msg and "\n" not in msg
+    assert "self-intersection at lon 3.80123" in msg and "repair=True applies" in msg and "\n" not in msg
+    from aerocover.errors import said
+    from aerocover.options import FLAGS
+
+    assert said(e.value, FLAGS).endswith("; --repair applies make_valid")  # as the command line says it
     f = read_field(p, repair=True)
     assert f.repaired and f.utm.is_valid and f.area_m2 > 0
 

@@ -168,7 +168,10 @@ def _parcel(path: Path, pid: str, number: int, props: dict, wkb, layer_crs, poin
         takeoff = _point(props, points["--takeoff-fields"], "take-off")
         landing = _point(props, points["--landing-fields"], "landing")
     except InputError as e:
-        message = str(e)
+        from ..errors import said
+        from ..options import FLAGS
+
+        message = said(e, FLAGS)  # the command line's words for the options, as batch.csv says them
         prefix = f"{path}: "
         return Parcel(pid, number, name, None, error=message[len(prefix):] if message.startswith(prefix) else message)
     return Parcel(pid, number, name, shapely.to_wkb(geom), takeoff, landing, notes)

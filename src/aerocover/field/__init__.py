@@ -20,7 +20,7 @@ import numpy as np
 import shapely
 from shapely.geometry import MultiPolygon, Polygon
 
-from ..errors import InputError
+from ..errors import InputError, OptionError
 from .projection import UTMProjection, utm_for, utm_zone
 from .readers import FORMATS, Feature, Layer, RawField, read_features, read_polygons, read_raw
 from .validate import MAX_EXTENT_M, check_coordinates, check_valid, polygonal
@@ -166,7 +166,7 @@ def from_geometry(
     if not utm.is_valid:  # projecting can make a barely-valid ring touch itself
         fixed = polygonal(shapely.make_valid(utm))
         if fixed is None or not repair:
-            raise InputError(f"{where}: the boundary is not valid once projected to metres ({shapely.is_valid_reason(utm)}); --repair applies make_valid")
+            raise OptionError(f"{where}: the boundary is not valid once projected to metres ({shapely.is_valid_reason(utm)}); repair=True applies make_valid", "repair=True")
         utm = fixed
         geom = proj.to_lonlat(utm)
     utm = shapely.orient_polygons(utm)

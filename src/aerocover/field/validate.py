@@ -21,7 +21,7 @@ import pyproj
 import shapely
 from shapely.geometry import MultiPolygon, Polygon
 
-from ..errors import InputError
+from ..errors import InputError, OptionError
 
 #: Largest east-west or north-south extent of a field, in metres.
 MAX_EXTENT_M = 30_000.0
@@ -113,7 +113,7 @@ def check_valid(geom, where: str, *, repair: bool = False) -> tuple[Polygon | Mu
     if reason is None:
         return geom, None
     if not repair:
-        raise InputError(f"{where}: the boundary is not a valid polygon: {reason}; --repair applies make_valid")
+        raise OptionError(f"{where}: the boundary is not a valid polygon: {reason}; repair=True applies make_valid", "repair=True")
     fixed = polygonal(shapely.make_valid(geom))
     if fixed is None or fixed.area <= 0:
         raise InputError(f"{where}: the boundary is not a valid polygon ({reason}) and make_valid leaves no area")
