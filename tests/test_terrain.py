@@ -24,7 +24,7 @@ from aerocover.field import from_geometry, read_field
 from aerocover.field.projection import utm_for
 from aerocover.flight import AutopilotModel
 from aerocover.mission import plan_field, write_outputs
-from aerocover.mission.mapfig import draw_ground
+from aerocover.mission.export.map import draw_ground
 from aerocover.mission.model import DO_SET_CAM_TRIGG_DIST, NAV_LAND, NAV_TAKEOFF, NAV_WAYPOINT
 from aerocover.mission.waypoints import TERRAIN
 from aerocover.terrain import TerrainFlight, TerrainFollowing, Terrain

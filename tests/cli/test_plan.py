@@ -100,7 +100,7 @@ def test_bad_input_exit_2_nothing_written(bad_files, capsys, args, message):
 
 
 def test_interrupted_run_leaves_no_file(tmp_path, capsys, monkeypatch):
-    from aerocover.mission import mapfig
+    from aerocover.mission.export import map as mapfig
 
     def interrupted(plan, path, dpi=120):
         path.write_bytes(b"half a picture")

@@ -71,7 +71,7 @@ def preload_map() -> None:
     """Start importing matplotlib in a thread, so that the map is drawn without waiting for it at the end."""
     import threading
 
-    from ..mission.mapfig import preload
+    from ..mission.export.map import preload
 
     threading.Thread(target=preload, name="aerocover-import-matplotlib", daemon=True).start()
 

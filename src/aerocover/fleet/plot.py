@@ -75,7 +75,7 @@ def save_fleet_map(plan, path: str | os.PathLike, dpi: int = 120) -> None:
     from matplotlib.figure import Figure
     from matplotlib.patches import Polygon as MplPolygon
 
-    from ..mission.mapfig import metric_axes
+    from ..mission.export.map import metric_axes
 
     field = plan.field
     c0 = np.array(field.utm.centroid.coords[0])
