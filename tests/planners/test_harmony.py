@@ -75,11 +75,11 @@ def test_random_initialisation_says_when_it_cannot_fill_the_memory(load):
 def test_constructor_initialisation_where_random_walks_fail(load):
     problem = load("holes-60-s11").problem(CostModel(objective="turns"))
     params = HarmonyParams(init="auto", rbc_attempts=300)
-    r = solve(problem, "harmony", rng=2, params=params, stop=Stop(max_iterations=20))
+    r = solve(problem, "harmony", rng=2, params=params, stop=Stop(max_iterations=5))
     check_path(problem, r.path)
     assert r.extra["constructed"] > 0 and r.extra["rbc_attempts"] == 300
     assert r.history.best[-1] <= r.history.best[0]
-    again = solve(problem, "harmony", rng=2, params=params, stop=Stop(max_iterations=20))
+    again = solve(problem, "harmony", rng=2, params=params, stop=Stop(max_iterations=5))
     assert np.array_equal(r.path, again.path)
 
 

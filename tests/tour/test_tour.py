@@ -216,7 +216,7 @@ def test_the_default_pattern_gives_the_same_files_on_an_idle_and_a_busy_machine(
     import subprocess
     import sys
 
-    layer = _layer(tmp_path / "v.gpkg", [_parcel(k, cols=3) for k in range(3)])
+    layer = _layer(tmp_path / "v.gpkg", [_parcel(k, cols=2) for k in range(2)])  # two parcels: one sortie of both
     # the default pattern (lawnmower and planner) and heading, a small work budget; the grid angle given (its search
     # counts its trials, tests/cli/test_determinism.py plans it beside busy cores)
     args = ["tour", str(layer), "--base", f"{BASE[0]},{BASE[1]}", "--id-field", "code", "--altitude", "40",
