@@ -90,7 +90,7 @@ def plan_stages(stderr: str, out: Path, wall: float) -> dict:
     grid, fld, wrote = _GRID.search(stderr), _FIELD.search(stderr), _WROTE.search(stderr)
     if not (grid and fld and wrote):
         raise SystemExit(f"the -v log lacks a stage line:\n{stderr}")
-    planned = float(json.loads((out / "summary.json").read_text())["runtime_s"])
+    planned = float(json.loads((out / "summary.json").read_text())["timing"]["runtime_s"])
     grid_s = float(grid.group(2)) - float(fld.group(1))  # the log's times count from the start of planning
     return {
         "cells": int(grid.group(1)),

@@ -86,7 +86,8 @@ def test_a_target_stops_the_search_early(load):
 
 
 def test_the_default_budget_grows_with_the_area():
-    assert default_work(100) == 10
+    assert default_work(60) == 3 and default_work(100) == 3 and default_work(180) == pytest.approx(5)
+    assert default_work(360) == default_work(1200) == 10
     assert default_work(6000) == pytest.approx(50)
     assert default_work(10**6) == 300
 

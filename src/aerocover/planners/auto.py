@@ -113,8 +113,13 @@ class AutoParams:
 
 def default_work(n: int) -> float:
     """Work-seconds ``auto`` spends on an area of ``n`` cells where the :class:`Stop` gives none (about its
-    seconds on an idle core)."""
-    return float(min(300.0, max(10.0, n / 120.0)))
+    seconds on an idle core): 3 up to 108 cells, rising to 10 at 360, ``n / 120`` beyond 1,200, at most 300.
+
+    On the ten shared fields of 11 to 101 cells (at 60 m, the Phantom 4 RTK), 3 work-seconds a run gave missions as fast
+    as 10 on eight, 1.9 % faster on one and 1.1 % slower on one: a small area's search has
+    found what it finds in the first seconds, and a person planning a small field need not wait for more.
+    """
+    return float(min(300.0, max(min(10.0, max(3.0, n / 36.0)), n / 120.0)))
 
 
 class _CpSat:
