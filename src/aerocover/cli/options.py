@@ -86,7 +86,7 @@ def add_survey_arguments(p: argparse.ArgumentParser) -> None:
                          " on the machine, and the summary says so)")
     pl.add_argument("--work", type=float, default=None, metavar="W",
                     help="work-seconds of each planner run, about seconds of one idle core (default: by the grid's"
-                         " size, 3 to 300)")
+                         " size, 3 to 15 a run: the two runs of the default pattern share at most 30)")
     pl.add_argument("--speed", type=float, default=5.0, metavar="M/S", help="cruise speed (default 5)")
     pl.add_argument("--endurance", type=float, default=ENDURANCE_MIN, metavar="MIN",
                     help=f"usable minutes of flight per battery, climb and descent included (default {ENDURANCE_MIN:g});"

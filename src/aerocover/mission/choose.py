@@ -86,6 +86,11 @@ def best_route(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m:
     return fastest(fg, cost, takeoff_m, landing_m, zones, candidates, batteries, terrain=terrain, held=held)
 
 
+#: Work-seconds the planner runs of one plan share at most by default (``auto``'s default grows with the area):
+#: the 30 seconds a plan's searches had before they ended by their work.
+PLAN_WORK = 30.0
+
+
 def route_candidates(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m: np.ndarray, zones, *,
                      pattern: str = "auto", planner="auto", rng: int = 0, time_limit: float | None = None,
                      work: float | None = None, callback=None, terrain: TerrainFollowing | None = None,
@@ -106,7 +111,7 @@ def route_candidates(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, land
     ld_rc = fg.m_to_rc(landing_m)[0]
 
     def planned(start_order, end_order, limit) -> Route:
-        stop = Stop(time_limit=limit or None, work=work)
+        stop = Stop(time_limit=limit or None, work=work, max_work=PLAN_WORK / max(runs, 1))
         return plan_route(grid, start_order, end_order, cost, planner=planner, rng=rng, stop=stop, callback=callback,
                           landing_xy=np.array([ld_rc[1] * cell[0], -ld_rc[0] * cell[1]]))
 

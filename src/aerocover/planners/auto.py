@@ -260,7 +260,7 @@ def plan_auto(
     params = params or AutoParams()
     lns = params.lns or LnsParams()
     stop = stop or Stop()
-    work = stop.work if stop.work is not None else default_work(problem.n)
+    work = stop.work if stop.work is not None else min(default_work(problem.n), stop.max_work or math.inf)
     deadline = stop.deadline()
     streams = rng.spawn(3)
     ran: list[str] = ["construct"]

@@ -56,12 +56,16 @@ class Stop:
         time, and for the other searches counts of steps sized to about a
         second of one core each. ``None``: the planner's default for the
         problem's size.
+    max_work : float or None
+        Where ``work`` is ``None``, the most work-seconds the planner's default
+        may be (``auto``'s grows with the area).
     """
 
     time_limit: float | None = None
     max_iterations: int | None = None
     target: float | None = None
     work: float | None = None
+    max_work: float | None = None
 
     def __post_init__(self) -> None:
         if self.time_limit is not None and not self.time_limit > 0:
@@ -70,6 +74,8 @@ class Stop:
             raise InputError(f"max iterations must be >= 0, not {self.max_iterations!r}")
         if self.work is not None and not self.work > 0:
             raise InputError(f"work must be positive work-seconds, not {self.work!r}")
+        if self.max_work is not None and not self.max_work > 0:
+            raise InputError(f"max_work must be positive work-seconds, not {self.max_work!r}")
 
     def deadline(self, started: float | None = None) -> float:
         """``time.perf_counter()`` value at which to stop (``inf`` without a limit)."""
