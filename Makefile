@@ -5,10 +5,13 @@ BIN     = $(VENV)/bin
 
 .PHONY: demo test bench clean
 
+# the set-up ends by compiling numba's kernels once into their cache, so that no later process (nor each test
+# worker) compiles them
 $(BIN)/aerocover: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/aerocover solve examples/grid/vineyard-area1.json --planner construct --work 0.1 > /dev/null
 	@touch $@
 
 ## demo: plan a mission over the bundled vineyard (files and a map in out/vineyard)
