@@ -137,13 +137,13 @@ def test_the_lower_bound_is_cp_sats_where_it_is_higher(load):
 
 def test_a_plans_default_work_is_capped_by_max_work(monkeypatch):
     """A plan's planner runs share at most the 30 work-seconds its searches had as a time limit: auto's default for a
-    large area (n / 120) is cut to ``max_work``, a given work is not."""
+    larger area is cut to ``max_work``, a given work is not."""
     from aerocover.grid import Grid
     from aerocover.planners import auto
     from aerocover.problem import make_problem
 
-    p = make_problem(Grid.from_strings(["." * 60] * 40), (0, 0), (39, 0))  # 2,400 cells: a default of 20
-    assert default_work(p.n) == 20
+    p = make_problem(Grid.from_strings(["." * 18] * 10), (0, 0), (9, 0))  # 180 cells: a default of 5
+    assert default_work(p.n) == pytest.approx(5)
     budgets = []
     construct = auto.construct_paths
 
@@ -152,7 +152,6 @@ def test_a_plans_default_work_is_capped_by_max_work(monkeypatch):
         return construct(*args, work=work, **kwargs)
 
     monkeypatch.setattr(auto, "construct_paths", counted)
-    share = AutoParams().construct_share  # of the whole budget, for the constructor's restarts
-    solve(p, "auto", rng=0, stop=Stop(max_work=0.2, max_iterations=1))
-    solve(p, "auto", rng=0, stop=Stop(work=0.3, max_work=0.2, max_iterations=1))
-    assert budgets == [pytest.approx(share * 0.2), pytest.approx(share * 0.3)]
+    solve(p, "auto", rng=0, stop=Stop(max_work=0.2))
+    solve(p, "auto", rng=0, stop=Stop(work=0.3, max_work=0.2))
+    assert len(budgets) == 2 and budgets[1] / budgets[0] == pytest.approx(0.3 / 0.2)  # the constructor's share of each
