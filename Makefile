@@ -20,9 +20,10 @@ demo: $(BIN)/aerocover
 	    --takeoff 3.19680,43.38079 --landing 3.19636,43.38180 \
 	    --camera phantom4rtk --altitude 60 --out out/vineyard
 
-## test: run the test suite, on as many processes as the machine has cores
+## test: run the test suite, on one process more than the machine has cores (many tests wait on processes of theirs)
+WORKERS := $(shell $(PYTHON) -c "import os; print((os.cpu_count() or 1) + 1)")
 test: $(BIN)/aerocover
-	$(BIN)/python -m pytest -q -n auto --dist worksteal --durations=15
+	$(BIN)/python -m pytest -q -n $(WORKERS) --dist worksteal --durations=15
 
 ## bench: the planner benchmark over the shared instances (long; writes docs/benchmarks.md)
 bench: $(BIN)/aerocover
