@@ -64,6 +64,21 @@ def _tour(layer: Path, out: Path, *extra: str, base=BASE) -> int:
     return main(["tour", str(layer), "--base", f"{base[0]},{base[1]}", "--out", str(out), "--id-field", "code", *FAST, *extra])
 
 
+def _two_grids_toured(tmp_path: Path, *extra: str):
+    """Two parcels whose grids lie at different angles (the east one turned 35 degrees), toured with each parcel's
+    own grid angle: ``(west, east, out)``."""
+    from shapely import affinity
+
+    west = _parcel(0)
+    east = affinity.rotate(_parcel(2), 35, origin="centroid")
+    layer = _layer(tmp_path / "two.gpkg", [west, east], codes=["W", "E"])
+    out = tmp_path / "out"
+    args = [a if a != "0" else "auto" for a in FAST]  # each parcel's own grid angle
+    assert main(["tour", str(layer), "--base", f"{BASE[0]},{BASE[1]}", "--out", str(out), "--id-field", "code",
+                 "--endurance", "10", *extra, *args]) == 0
+    return west, east, out
+
+
 def _positions(items):
     """Lon/lat of the take-off, every waypoint and the landing of a mission's items, in flight order."""
     return np.array([(it.params[5], it.params[4]) for it in items if it.command in (16, 21, 22)])
@@ -336,15 +351,7 @@ def test_the_routers_times_bound_the_exact_ones(tmp_path):
 
 def test_each_parcel_is_photographed_facing_its_own_grid(tmp_path):
     """Two parcels whose grids lie at different angles: every photo, the first after the transit too, faces its own."""
-    from shapely import affinity
-
-    west = _parcel(0)
-    east = affinity.rotate(_parcel(2), 35, origin="centroid")
-    layer = _layer(tmp_path / "two.gpkg", [west, east], codes=["W", "E"])
-    out = tmp_path / "out"
-    args = [a if a != "0" else "auto" for a in FAST]  # each parcel's own grid angle
-    assert main(["tour", str(layer), "--base", f"{BASE[0]},{BASE[1]}", "--out", str(out), "--id-field", "code",
-                 "--endurance", "10", *args]) == 0
+    west, east, out = _two_grids_toured(tmp_path)
     doc = json.loads((out / "tour.json").read_text())
     angle = {p["id"]: p["grid_angle_deg"] for p in doc["parcels"]}
     assert abs((angle["W"] - angle["E"] + 90) % 180 - 90) > 10
@@ -401,16 +408,9 @@ def _off(a: float, b: float) -> float:
 def test_dji_waylines_face_each_parcels_grid_over_its_photos(tmp_path):
     """A DJI camera's tour writes mission.kmz in every sortie (in the folder's record), every photo taken facing
     its own parcel's grid, the second parcel's as the first's; the turn between them is flown on the transit."""
-    from shapely import affinity
     from tests.mission.test_dji_litchi import read_kmz
 
-    west = _parcel(0)
-    east = affinity.rotate(_parcel(2), 35, origin="centroid")
-    layer = _layer(tmp_path / "two.gpkg", [west, east], codes=["W", "E"])
-    out = tmp_path / "out"
-    args = [a if a != "0" else "auto" for a in FAST]  # each parcel's own grid angle
-    assert main(["tour", str(layer), "--base", f"{BASE[0]},{BASE[1]}", "--out", str(out), "--id-field", "code",
-                 "--endurance", "10", "--camera", "mavic3m", *args]) == 0
+    west, east, out = _two_grids_toured(tmp_path, "--camera", "mavic3m")
     doc = json.loads((out / "tour.json").read_text())
     assert doc["batteries"] == 1 and len(doc["sorties"][0]["parcels"]) == 2
     record = json.loads((out / ".aerocover.json").read_text())["files"]
