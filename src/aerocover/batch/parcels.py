@@ -21,6 +21,7 @@ import numpy as np
 import shapely
 from shapely.geometry import MultiPolygon
 
+from .. import lean
 from ..errors import InputError
 from ..field import readers
 
@@ -106,7 +107,7 @@ def iter_parcels(
     default ``takeoff_lon``/``takeoff_lat`` and ``landing_lon``/``landing_lat``
     where the layer has them).
     """
-    import pyogrio
+    pyogrio = lean.pyogrio()
     from pyogrio.errors import DataLayerError, DataSourceError, FieldError, GeometryError
 
     path = Path(path)

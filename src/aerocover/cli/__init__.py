@@ -29,6 +29,7 @@ import time
 STARTED = time.perf_counter()
 
 from ..errors import AerocoverError, InputError, NoPathError, said  # noqa: E402
+from ..lean import own_process  # noqa: E402
 from ..options import FLAGS  # noqa: E402
 from ..stopping import reset as allow_searches  # noqa: E402
 from ..stopping import stop_all, wait_all  # noqa: E402
@@ -215,6 +216,7 @@ def main(argv: list[str] | None = None) -> int:
         # the process lives for one command and imports some 190,000 objects: at Python's default thresholds its
         # garbage collections would take 0.35 s of a small plan, walking them all three times; these, 0.15 s
         gc.set_threshold(50_000, 20, 10)
+        own_process()  # the process is the command's alone: lighter imports (aerocover.lean)
     try:
         return _interruptible(argv)
     finally:

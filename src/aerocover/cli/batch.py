@@ -14,6 +14,7 @@ import logging
 import sys
 from pathlib import Path
 
+from .. import lean
 from ..errors import InputError
 from ..options import HOLES, OUTPUTS
 from . import Interrupted, add_verbosity
@@ -182,7 +183,7 @@ def dem_options(args: argparse.Namespace) -> dict:
 
 def _count(args) -> int | None:
     """How many parcels the batch will see, where GDAL can tell without reading them."""
-    import pyogrio
+    pyogrio = lean.pyogrio()
 
     from ..batch.parcels import choose_layer
 

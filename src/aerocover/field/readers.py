@@ -35,6 +35,7 @@ import pyproj
 import shapely
 from shapely.geometry import MultiPolygon, Polygon
 
+from .. import lean
 from ..errors import InputError
 from ..io import check_input_file
 
@@ -280,7 +281,7 @@ def _gdal_path(path: Path, source: str | None = None) -> str:
 
 def list_layers(path: Path, driver: str | None = None, source: str | None = None) -> tuple[str, list[tuple[str, str]]]:
     """The path GDAL opens and the file's layers (name, geometry type); one line if GDAL cannot read it or it has none."""
-    import pyogrio
+    pyogrio = lean.pyogrio()
     from pyogrio.errors import DataSourceError
 
     source = _gdal_path(path, source)
@@ -321,7 +322,7 @@ FEATURE_CHUNK = 2048
 
 def _read_gdal(path: Path, driver: str | None, layer: str | None, where: str | None, crs: str | None, all_layers: bool,
                feature: int | None = None, source: str | None = None) -> Layer:
-    import pyogrio
+    pyogrio = lean.pyogrio()
     from pyogrio.errors import DataLayerError, DataSourceError, FieldError, GeometryError
 
     source, layers = list_layers(path, driver, source)

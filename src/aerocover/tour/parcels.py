@@ -23,6 +23,7 @@ from typing import Iterable
 import numpy as np
 import shapely
 
+from .. import lean
 from ..errors import InputError
 from ..field import Field, from_geometry, read_exclusions, utm_for
 from ..field.projection import UTMProjection
@@ -141,7 +142,7 @@ def read_parcels(path: str | os.PathLike, base: Base, *, layer: str | None = Non
 
 def layer_crs(path: Path, layer: str | None, crs: str | None) -> str:
     """The coordinate system the layer is in, as the field reader names it (reprojected to lon/lat on reading)."""
-    import pyogrio
+    pyogrio = lean.pyogrio()
 
     from ..batch.parcels import choose_layer
 
