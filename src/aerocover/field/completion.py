@@ -79,11 +79,16 @@ def _intervals(n: int, half: float, lo: float, hi: float) -> tuple[np.ndarray, n
     """
     c = np.arange(n, dtype=float)
     breaks = np.concatenate((c - half, c + half, [lo, hi]))
-    breaks = np.unique(np.round(np.clip(breaks, lo, hi), 9))
+    breaks = np.unique(np.round(_clip(breaks, lo, hi), 9))
     mid = (breaks[:-1] + breaks[1:]) / 2.0
-    first = np.clip(np.ceil(mid - half - 1e-9), 0, n).astype(np.int64)
-    last = np.clip(np.floor(mid + half + 1e-9), -1, n - 1).astype(np.int64)
+    first = _clip(np.ceil(mid - half - 1e-9), 0, n).astype(np.int64)
+    last = _clip(np.floor(mid + half + 1e-9), -1, n - 1).astype(np.int64)
     return breaks, first, last
+
+
+def _clip(a, lo, hi):
+    """``np.clip(a, lo, hi)`` without its argument checks, which cost more than the clipping on these small arrays."""
+    return np.minimum(np.maximum(a, lo), hi)
 
 
 class _Boxes:
@@ -95,8 +100,8 @@ class _Boxes:
         r0, r1, c0, c1 = (np.asarray(x, dtype=np.int64) for x in (r0, r1, c0, c1))
         self.empty = (r1 < r0) | (c1 < c0)
         rows, cols = shape[0] + 1, shape[1] + 1
-        r0, r1 = np.clip(r0, 0, rows - 1), np.clip(r1 + 1, 0, rows - 1)
-        c0, c1 = np.clip(c0, 0, cols - 1), np.clip(c1 + 1, 0, cols - 1)
+        r0, r1 = _clip(r0, 0, rows - 1), _clip(r1 + 1, 0, rows - 1)
+        c0, c1 = _clip(c0, 0, cols - 1), _clip(c1 + 1, 0, cols - 1)
         self.corners = (r1 * cols + c1, r0 * cols + c1, r1 * cols + c0, r0 * cols + c0)
 
     def sums(self, prefix: np.ndarray) -> np.ndarray:
@@ -151,6 +156,9 @@ def complete(field, cols_s: np.ndarray, rows_t: np.ndarray, chosen: np.ndarray, 
     # the cells that see each elementary rectangle, and the elementary rectangles each cell's footprint holds
     views_of = _Boxes((h, w), r_first[:, None], r_last[:, None], c_first[None, :], c_last[None, :])
     gain_of = _Boxes(part.shape, j_lo[:, None], j_hi[:, None], i_lo[None, :], i_hi[None, :])
+    # each row's and column's footprint as the (first, last) rectangles it holds, None for none
+    rows = [(p, q) if p <= q else None for p, q in zip(j_lo.tolist(), j_hi.tolist())]
+    cols = [(p, q) if p <= q else None for p, q in zip(i_lo.tolist(), i_hi.tolist())]
     chosen = chosen.copy()
     start = int(chosen.sum())
     order_added: list[tuple[int, int]] = []
@@ -170,14 +178,18 @@ def complete(field, cols_s: np.ndarray, rows_t: np.ndarray, chosen: np.ndarray, 
         order = order[score.ravel()[order] > 0]
         if len(order) == 0:
             break
-        claimed = np.zeros(short.shape, dtype=bool)
         picked = []
+        boxes = []  # the footprints taken this round, as (first, last) rows and columns of rectangles
         for k in order.tolist():
             r, c = divmod(k, w)
-            box = (slice(j_lo[r], j_hi[r] + 1), slice(i_lo[c], i_hi[c] + 1))
-            if claimed[box].any():
+            box = (rows[r], cols[c])
+            if box[0] is None or box[1] is None:  # a footprint that holds no rectangle overlaps none
+                picked.append((r, c))
                 continue
-            claimed[box] = True
+            (a0, a1), (b0, b1) = box
+            if any(a0 <= p1 and p0 <= a1 and b0 <= q1 and q0 <= b1 for (p0, p1), (q0, q1) in boxes):
+                continue
+            boxes.append(box)
             picked.append((r, c))
         for r, c in picked:
             chosen[r, c] = True
@@ -219,8 +231,8 @@ def _classify(field, ub: np.ndarray, vb: np.ndarray, s0: float, t0: float, dx: f
     seg = np.concatenate([np.stack([r[:-1], r[1:]], axis=1) for r in rings])  # (k, 2 ends, 2)
     u = (seg[..., 0] - s0) / dx
     v = (t0 - seg[..., 1]) / dy
-    j_lo = np.clip(np.searchsorted(vb, v.min(axis=1), side="right") - 1, 0, nj - 1)
-    j_hi = np.clip(np.searchsorted(vb, v.max(axis=1), side="left") - 1, 0, nj - 1)
+    j_lo = _clip(np.searchsorted(vb, v.min(axis=1), side="right") - 1, 0, nj - 1)
+    j_hi = _clip(np.searchsorted(vb, v.max(axis=1), side="left") - 1, 0, nj - 1)
     # every (segment, strip) pair it passes through, and the segment clipped to the strip vb[j] <= v <= vb[j + 1]
     k = np.repeat(np.arange(len(seg)), j_hi - j_lo + 1)
     j = j_lo[k] + (np.arange(len(k)) - np.repeat(np.cumsum(j_hi - j_lo + 1) - (j_hi - j_lo + 1), j_hi - j_lo + 1))
@@ -229,12 +241,12 @@ def _classify(field, ub: np.ndarray, vb: np.ndarray, s0: float, t0: float, dx: f
     flat = np.abs(dv) < 1e-12
     f0 = np.where(flat, 0.0, (vb[j] - va) / np.where(flat, 1.0, dv))
     f1 = np.where(flat, 1.0, (vb[j + 1] - va) / np.where(flat, 1.0, dv))
-    lo = np.clip(np.minimum(f0, f1), 0.0, 1.0)
-    hi = np.clip(np.maximum(f0, f1), 0.0, 1.0)
+    lo = _clip(np.minimum(f0, f1), 0.0, 1.0)
+    hi = _clip(np.maximum(f0, f1), 0.0, 1.0)
     x0 = ua + lo * (ub_ - ua)
     x1 = ua + hi * (ub_ - ua)
-    i0 = np.clip(np.searchsorted(ub, np.minimum(x0, x1), side="right") - 1, 0, ni - 1)
-    i1 = np.clip(np.searchsorted(ub, np.maximum(x0, x1), side="left") - 1, 0, ni - 1)
+    i0 = _clip(np.searchsorted(ub, np.minimum(x0, x1), side="right") - 1, 0, ni - 1)
+    i1 = _clip(np.searchsorted(ub, np.maximum(x0, x1), side="left") - 1, 0, ni - 1)
     marks = np.zeros((nj, ni + 1), dtype=np.int64)
     np.add.at(marks, (j, i0), 1)
     np.add.at(marks, (j, i1 + 1), -1)
