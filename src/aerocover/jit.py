@@ -12,8 +12,9 @@ from __future__ import annotations
 
 def njit(func):
     """``numba.njit(cache=True)(func)``, or ``numba.njit(func)`` where no cache can be written."""
-    import numba
+    from .lean import numba as loaded
 
+    numba = loaded()
     try:
         return numba.njit(cache=True)(func)
     except RuntimeError as e:  # "cannot cache function ...: no locator available for file ..."
