@@ -15,8 +15,10 @@ hinted with the best of them:
   star-100 proven optimal (30) with every seed, blocks-150 45 or 46 turns,
   where CP-SAT for 4.5 s and then LNS gave 31 and 45 to 49.
 - Otherwise (the passage form), CP-SAT runs alone for a share of the time
-  limit; where it proves the optimum, that is the answer, else the better of
-  its incumbent and the constructed path goes to LNS for the rest.
+  limit, on one worker first (``first_work``, where most small areas are
+  proven at once) and then on ``exact_workers``; where it proves the
+  optimum, that is the answer, else the better of its incumbent and the
+  constructed path goes to LNS for the rest.
 - With a :class:`~aerocover.planners.Stop` that has ``max_iterations``
   (a reproducible run), CP-SAT always runs alone first.
 
@@ -74,6 +76,16 @@ class AutoParams:
     exact_workers : int
         CP-SAT workers on the passage form (``weighted``, ``time``); three
         prove it fastest on two cores (:mod:`aerocover.planners.cpsat`).
+    first_work : float
+        On the passage form, deterministic time of a first search on one
+        worker, before the ``exact_workers``: where it proves the optimum,
+        that is the answer, else its best path (where better) hints them.
+        One worker proves most small areas at once where three interleaved
+        workers take ten times as long: of the 28 exact runs of the 13
+        shared fields of 11 to 145 cells (the Phantom 4 RTK at 60 m), it
+        proved 12 within 0.12 of deterministic time, the example's in 0.21 s
+        where three workers took 1.23 s; where neither proves, three find
+        the better paths (``python benchmarks/first_proof.py``).
     race_share : float
         On larger areas, the share of LNS's work spent improving the best
         start path of each sweep axis (rows, columns, diagonals) in turn,
@@ -90,6 +102,7 @@ class AutoParams:
     construct_share: float = 0.25
     exact_time: float = 5.0
     exact_workers: int = 3
+    first_work: float = 0.25
     head_start: float = 1.0
     race_share: float = 0.3
     lns: LnsParams | None = None
@@ -107,6 +120,8 @@ class AutoParams:
             raise InputError("head_start must be >= 0")
         if not self.exact_time > 0:
             raise InputError("exact_time must be positive")
+        if not self.first_work >= 0:
+            raise InputError("first_work must be >= 0")
         if not 0.0 <= self.race_share < 1.0:
             raise InputError("race_share must lie in [0, 1)")
 
@@ -163,12 +178,42 @@ class _CpSat:
                     inner.StopSearch()
 
         self._watch = _Watch()
+        self._stop_at = stop_at
         self.solver.best_bound_callback = self._on_bound
 
     def set_work(self, work: float) -> None:
         """End the search after ``work`` of CP-SAT's deterministic time (interleaved, so the same on any machine)."""
         self.work = float(work)
         by_work(self.solver, work, self.deadline, self.workers, interleave=not self.core)
+
+    def first_alone(self, work: float) -> None:
+        """A first search on one worker, for ``work`` of deterministic time (:attr:`AutoParams.first_work`).
+
+        Where it proves the optimum (or reaches the target), its outcome is
+        this search's and :meth:`done` holds; else its best path, where
+        cheaper, hints the main search.
+        """
+        from ortools.sat.python import cp_model
+
+        from .cpsat import add_hint, read_path
+
+        solver = cp_model.CpSolver()
+        by_work(solver, work, self.deadline, 1)
+        solver.parameters.random_seed = self.solver.parameters.random_seed
+        solver.best_bound_callback = self._on_bound
+        with solving(solver):
+            code = solver.Solve(self.cm.model, self._watch)
+        found = code in (cp_model.OPTIMAL, cp_model.FEASIBLE)
+        if code in (cp_model.OPTIMAL, cp_model.INFEASIBLE) or (
+                found and self._stop_at is not None and solver.ObjectiveValue() <= self._stop_at):
+            self.solver, self.code = solver, code
+            return
+        if found:
+            path = read_path(self.problem, self.cm, solver)
+            if surrogate_cost(self.problem, path) < surrogate_cost(self.problem, self.hint):
+                self.hint = path
+                self.cm.model.ClearHints()
+                add_hint(self.problem, self.cm, path)
 
     def proved(self) -> bool:
         """Whether the search has ended with a proven optimum (or the target)."""
@@ -305,15 +350,20 @@ def plan_auto(
             cp.wait(params.head_start)
             beside = cp
         else:
-            cp.set_work(min(params.exact_share * left, params.exact_time))
-            cp.run()
+            budget = min(params.exact_share * left, params.exact_time)
+            first = min(params.first_work, budget) if cp.workers > 1 else 0.0
+            if first > 0:
+                cp.first_alone(first)
+            if not cp.done():
+                cp.set_work(budget - first)
+                cp.run()
             path, code, bound = cp.outcome()
             if code == "OPTIMAL" or (stop.target is not None and stop.reached(problem.objective(path))):
                 return exact_result(cp, path, code, bound, {})
             if surrogate_cost(problem, path) <= surrogate_cost(problem, start_path):
                 start_path = path
-            left -= cp.work
-            exact_note = f"CP-SAT not proven in {cp.work:.3g} of its deterministic time; "
+            left -= budget
+            exact_note = f"CP-SAT not proven in {budget:.3g} of its deterministic time; "
     if beside is not None and beside.done():
         path, code, bound = beside.outcome()
         if code == "OPTIMAL" or (stop.target is not None and stop.reached(problem.objective(path))):
