@@ -8,6 +8,7 @@ import time
 
 import pytest
 
+from aerocover.forked import cores
 from tests.helpers import DATA
 
 FIELD = DATA / "fr_vineyard_rpg2022_346.geojson"  # 120 cells: auto runs CP-SAT in a thread beside LNS
@@ -60,3 +61,36 @@ def test_thread_budget_holds_every_search_to_it():
     finally:
         set_threads(None)
     assert threads(2) == 2
+
+
+@pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_signal_mid_grid_search_stops_it_and_its_child_process(tmp_path, signum, code):
+    out = tmp_path / "m"
+    cmd = [sys.executable, "-m", "aerocover", "plan", str(FIELD), "--out", str(out), "-v"]
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.PIPE, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    seen = b""
+    start = time.monotonic()
+    while b"aerocover: field " not in seen and time.monotonic() - start < 60:  # said just before the grid search
+        chunk = os.read(proc.stderr.fileno(), 256)
+        if not chunk:
+            break
+        seen += chunk
+    assert b"aerocover: field " in seen, seen.decode(errors="replace")
+    time.sleep(0.5)
+    kids = _children(proc.pid)
+    assert kids or cores() < 2  # two cores: half the trial grids are laid in a child
+    proc.send_signal(signum)
+    _, rest = proc.communicate(timeout=60)
+    err = (seen + rest).decode(errors="replace")
+    assert proc.returncode == code, err
+    assert b"aerocover: grid: " not in seen + rest  # stopped within the search
+    assert "Traceback" not in err
+    assert not any(os.path.exists(f"/proc/{k}") for k in kids)  # the search's child process went with it
+    assert not out.exists() and not list(tmp_path.glob(".m.*"))
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        return [int(k) for t in os.listdir(f"/proc/{pid}/task") for k in open(f"/proc/{pid}/task/{t}/children").read().split()]
+    except OSError:
+        return []

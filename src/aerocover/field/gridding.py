@@ -36,6 +36,7 @@ from shapely.geometry import MultiPolygon, Polygon
 
 from ..cost import flight_time
 from ..errors import InputError, OptionError
+from ..forked import split_map
 from ..grid import Grid
 from .completion import complete, lattice_reach
 from .projection import UTMProjection
@@ -485,28 +486,48 @@ def search_grid(
     cells are those of :func:`grid_field`'s photo rule, every trial grid
     completed until every part of the field is seen ``min_views`` times:
     the search weighs each grid's flight with the cells its edges need.
+    Each stage's trial grids are laid at once, half of them in a forked
+    process where a second core is free (:func:`aerocover.forked.split_map`),
+    and compared in order: the same choice as one process makes.
     """
-    seen: dict[tuple[float, float], tuple[float, int, FieldGrid] | None] = {}
-    empty: list[EmptyGridError] = []
+    def lay(angle: float, phase: tuple[float, float], proj=None) -> FieldGrid:
+        return grid_field(polygon_m, cell_size, angle % 180.0, connectivity=connectivity, projection=proj,
+                          max_cells=None, phase=phase, footprint=footprint, min_views=min_views, no_fly=no_fly,
+                          shares=False)
+
+    def attempt(trial: tuple[float, tuple[float, float]]) -> tuple[float, int, float] | str:
+        """A trial grid's (estimated seconds, cells, area seen too few times), or why this lattice has no cell."""
+        try:
+            g = lay(*trial)
+        except EmptyGridError as e:  # this lattice has no cell that may see the field: another may
+            return str(e)
+        return (lawnmower_time(g, flight, takeoff_xy, landing_xy), g.n, g.short_m2)
+
+    # each trial by its angle mod 180 (rounded) and offset, laid at the first angle that asked for it; a stage's trials
+    # computed at once (in two processes where two cores are free: they are pure), then compared in order
+    seen: dict[tuple[float, tuple[float, float]], tuple[float, int, float] | None] = {}
+    laid_at: dict[tuple[float, tuple[float, float]], float] = {}
+    empty: list[str] = []
+
+    def run(trials: list[tuple[float, tuple[float, float]]]) -> None:
+        todo: dict[tuple[float, tuple[float, float]], float] = {}
+        for a, ph in trials:
+            key = (round(a % 180.0, 4), ph)
+            if key not in seen:
+                todo.setdefault(key, a)
+        laid_at.update(todo)
+        for key, r in zip(todo, split_map(attempt, [(a, key[1]) for key, a in todo.items()])):
+            if isinstance(r, str):
+                empty.append(r)
+            seen[key] = None if isinstance(r, str) else r
 
     def trial(angle: float, phase: tuple[float, float]):
-        key = (round(angle % 180.0, 4), phase)
-        if key not in seen:
-            try:
-                g = grid_field(polygon_m, cell_size, angle % 180.0, connectivity=connectivity, projection=projection,
-                               max_cells=None, phase=phase, footprint=footprint, min_views=min_views, no_fly=no_fly,
-                               shares=False)
-            except EmptyGridError as e:  # this lattice has no cell that may see the field: another may
-                empty.append(e)
-                seen[key] = None
-            else:
-                seen[key] = (lawnmower_time(g, flight, takeoff_xy, landing_xy), g.n, g)
-        return seen[key]
+        return seen[(round(angle % 180.0, 4), phase)]
 
     def better(a, b) -> bool:  # is estimate a better than b: seen as often as asked, faster, or as fast with fewer cells
         if a is None or b is None:
             return b is None and a is not None
-        sa, sb = a[2].short_m2, b[2].short_m2
+        sa, sb = a[2], b[2]
         if abs(sa - sb) > 0.5:  # a grid whose photos fall short of the views asked for comes after those that do not
             return sa < sb
         return a[0] < b[0] * (1 - 0.005) or (a[0] <= b[0] * (1 + 0.005) and a[1] < b[1])
@@ -515,6 +536,7 @@ def search_grid(
     for a in edge_bearings(polygon_m) + [float(x) for x in np.arange(0.0, 180.0, step_deg)]:
         if all(min(abs(a - s), 180 - abs(a - s)) >= 0.25 for s in angles):
             angles.append(a)
+    run([(a, ph) for a in angles for ph in COARSE_PHASES])
     per_angle = {}
     for a in angles:
         for ph in COARSE_PHASES:
@@ -522,17 +544,18 @@ def search_grid(
             if a not in per_angle or better(t, per_angle[a][0]):
                 per_angle[a] = (t, ph)
     if all(per_angle[a][0] is None for a in angles):
-        raise empty[0]
+        raise EmptyGridError(empty[0])
     ranked = sorted((a for a in angles if per_angle[a][0] is not None),
-                    key=lambda a: (round(per_angle[a][0][2].short_m2, 1), per_angle[a][0][0]))
+                    key=lambda a: (round(per_angle[a][0][2], 1), per_angle[a][0][0]))
+    fine = [(a + da, ph) for a in ranked[:refine] for da in (-2.0, -1.0, 0.0, 1.0, 2.0) for ph in FINE_PHASES + COARSE_PHASES]
+    run(fine)
     best_key = None
-    for a in ranked[:refine]:
-        for da in (-2.0, -1.0, 0.0, 1.0, 2.0):
-            for ph in FINE_PHASES + COARSE_PHASES:
-                t = trial(a + da, ph)
-                if t is not None and (best_key is None or better(t, seen[best_key])):
-                    best_key = (round((a + da) % 180.0, 4), ph)
-    seconds, cells, fg = seen[best_key]
+    for angle, ph in fine:
+        t = trial(angle, ph)
+        if t is not None and (best_key is None or better(t, seen[best_key])):
+            best_key = (round(angle % 180.0, 4), ph)
+    seconds, cells, _ = seen[best_key]
+    fg = lay(laid_at[best_key], best_key[1], projection)  # the chosen trial grid again, now with its cells' lon/lat
     fg = replace(fg, inside_share=cell_shares(fg, polygon_m))
     if max_cells is not None and cells > max_cells:
         raise OptionError(f"the grid would need {cells} cells, more than max_cells {max_cells}; fly higher or use a coarser GSD",
