@@ -22,6 +22,14 @@ For the plans, a second table splits the median run into stages, from
 ``-v``'s log and ``summary.json``: the grid search, the route and mission
 (planners, views, sorties), writing the files and the map, and the rest
 (the interpreter's start and end, imports, reading the field).
+
+Two more measures say where a plan's time goes: the bundled example
+planned with neither the grid search nor a planner (``--grid-angle 140
+--pattern lawnmower``: the interpreter, the imports, reading the field, one
+grid, the views, the files and the map), and each field planned again and
+again in one process, as the Python API and a batch's workers plan
+(``plan_field`` and ``write_outputs``, after one plan that loads the
+modules): the same work without the imports.
 """
 
 from __future__ import annotations
@@ -114,6 +122,35 @@ def measure(label: str, argv: list[str], runs: int, env: dict, out: Path | None 
     return t
 
 
+#: Plans a field ``runs`` times in one process after one that loads the modules, and prints each one's seconds.
+WARM = """
+import json, sys, tempfile, time
+from aerocover import plan_field, write_outputs
+path, runs, points = sys.argv[1], int(sys.argv[2]), json.loads(sys.argv[3])
+times = []
+with tempfile.TemporaryDirectory() as tmp:
+    for k in range(runs + 1):
+        t = time.perf_counter()
+        plan = plan_field(path, camera="phantom4rtk", altitude_m=60, **points)
+        write_outputs(plan, f"{tmp}/{k}", ["all"])
+        times.append(time.perf_counter() - t)
+print(json.dumps(times[1:]))
+"""
+
+
+def warm(path: Path, runs: int, env: dict) -> list[float]:
+    """Seconds of each plan of ``path`` in one process, after the first (:data:`WARM`)."""
+    a = DEMO_POINTS.get(path.name, [])
+    points = dict(zip(("takeoff", "landing"), a[1::2])) if a else {}
+    proc = subprocess.run([sys.executable, "-c", WARM, str(path), str(runs), json.dumps(points)], capture_output=True,
+                          text=True, env=env, cwd=ROOT)
+    if proc.returncode != 0:
+        raise SystemExit(f"planning {path} in one process failed:\n{proc.stderr}")
+    times = json.loads(proc.stdout)
+    print(f"{path.stem} in one process: median {statistics.median(times):.3f} s", file=sys.stderr, flush=True)
+    return times
+
+
 def field_area_ha(path: Path) -> float | None:
     """The area the field's file declares (``area_ha`` in its properties), if any."""
     try:
@@ -128,7 +165,7 @@ def shown(path: Path) -> str:
     return os.path.relpath(path.resolve(), ROOT)
 
 
-def tables(timings: list[Timing], plans: list[tuple[Timing, Path]]) -> list[str]:
+def tables(timings: list[Timing], plans: list[tuple[Timing, Path]], warms: list[tuple[Path, list[float]]] = ()) -> list[str]:
     lines = [
         "| command | runs | wall s, median | wall s, least - most | CPU s, median |",
         "|---|---|---|---|---|",
@@ -150,6 +187,17 @@ def tables(timings: list[Timing], plans: list[tuple[Timing, Path]]) -> list[str]
             ha = field_area_ha(path)
             lines.append(f"| {path.stem} | {'' if ha is None else f'{ha:.2f}'} | {s['cells']} | {t.wall[k]:.2f} | "
                          f"{s['grid']:.2f} | {s['route']:.2f} | {s['files']:.2f} | {s['rest']:.2f} |")
+    if warms:
+        lines += [
+            "",
+            "Each field planned again in one process (the Python API: `plan_field` and `write_outputs`, every file and "
+            "the map), after a first plan:",
+            "",
+            "| field | runs | wall s, median | wall s, least - most |",
+            "|---|---|---|---|",
+        ]
+        for path, t in warms:
+            lines.append(f"| {path.stem} | {len(t)} | {statistics.median(t):.2f} | {min(t):.2f} - {max(t):.2f} |")
     return lines
 
 
@@ -183,9 +231,15 @@ def main(argv: list[str] | None = None) -> int:
                                                                           "--overwrite", "-v"], args.runs, env, out)
             timings.append(t)
             plans.append((t, p))
+        floor = DEMO_POINTS[EXAMPLE.name] + ["--camera", "phantom4rtk", "--altitude", "60", "--grid-angle", "140",
+                                             "--pattern", "lawnmower"]
+        out = Path(tmp) / "floor"
+        timings.append(measure(f"aerocover plan {shown(EXAMPLE)} {' '.join(floor)}",
+                               ["plan", str(EXAMPLE), *floor, "--out", str(out), "--overwrite"], args.runs, env))
+    warms = [(p, warm(p, args.runs, env)) for p in fields]
     total = time.perf_counter() - t_all
     load1 = os.getloadavg()
-    body = tables(timings, plans)
+    body = tables(timings, plans, warms)
     print("\n".join(body))
     if args.out is None:
         return 0
@@ -212,7 +266,11 @@ def main(argv: list[str] | None = None) -> int:
         "their stage times. The stages: the grid search (every grid angle tried), the route and mission (the "
         "planners, their imports and numba's kernels, the views, the sorties), writing the files and the map "
         "(matplotlib's import included), and the rest: the interpreter's start and end, the imports of the command "
-        "line and the field readers, reading the field.",
+        "line and the field readers, reading the field. The plan with `--grid-angle 140 --pattern lawnmower` "
+        "searches no grid and runs no planner: what every plan of the example pays besides them. The last table "
+        "plans each field again and again in one process, as the Python API and a batch's workers do: the same "
+        "work without the interpreter's start and the imports (numpy, shapely, pyproj, GDAL, OR-Tools with "
+        "pandas, numba, matplotlib).",
         "",
         *body,
     ]
