@@ -5,12 +5,14 @@ BIN     = $(VENV)/bin
 
 .PHONY: demo test bench clean
 
-# the set-up ends by compiling numba's kernels once into their cache, so that no later process (nor each test
-# worker) compiles them
+# the set-up ends by compiling aerocover's sources to bytecode (pip compiles the packages it installs, not an
+# editable project's: where PYTHONDONTWRITEBYTECODE is set, every command would compile them again, 0.6 s) and
+# numba's kernels into their cache, so that no later process (nor each test worker) compiles either
 $(BIN)/aerocover: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m compileall -q src
 	$(BIN)/aerocover solve examples/grid/vineyard-area1.json --planner construct --work 0.1 > /dev/null
 	@touch $@
 
