@@ -8,6 +8,7 @@ import time
 
 import pytest
 
+from aerocover import cli
 from aerocover.forked import cores
 from tests.helpers import DATA
 
@@ -94,3 +95,18 @@ def _children(pid: int) -> list[int]:
         return [int(k) for t in os.listdir(f"/proc/{pid}/task") for k in open(f"/proc/{pid}/task/{t}/children").read().split()]
     except OSError:
         return []
+
+
+@pytest.mark.parametrize("carrier", [ImportError, SystemError])
+def test_a_signal_that_lands_in_an_extensions_import_or_a_kernels_return_still_stops_cleanly(monkeypatch, capsys, carrier):
+    # the handler's exception, raised while OR-Tools' extension module was initialised, comes out as
+    # "ImportError: initialization failed" with the interrupt as its cause (and in a numba kernel, a SystemError)
+    def planning(argv):
+        try:
+            raise cli.Interrupted(signal.SIGTERM)
+        except cli.Interrupted as e:
+            raise carrier("initialization failed") from e
+
+    monkeypatch.setattr(cli, "_main", planning)
+    assert cli._interruptible(["plan"]) == 143
+    assert "aerocover: terminated; the searches were stopped and nothing was written" in capsys.readouterr().err

@@ -232,8 +232,9 @@ def _interruptible(argv: list[str] | None) -> int:
         with stop_on_signals():
             try:
                 return _main(argv)
-            except SystemError as e:
-                # the handler raised while a compiled kernel (numba) was returning: its SystemError carries the interrupt
+            except (SystemError, ImportError) as e:
+                # the handler raised while a compiled kernel (numba) was returning, or while an extension module
+                # (OR-Tools') was being initialised: the SystemError or ImportError carries the interrupt
                 cause = e.__cause__ or e.__context__
                 if isinstance(cause, (KeyboardInterrupt, Interrupted)):
                     raise cause from None
