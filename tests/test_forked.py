@@ -72,7 +72,9 @@ def test_a_child_that_fails_leaves_its_items_to_the_parent(func, want):
 
 
 def fails_here(x: int) -> int:
-    if os.getpid() == PARENT and x == 4:
+    if os.getpid() != PARENT:
+        time.sleep(0.05)  # the child is slow: this process gets items to fail on
+    elif x > 0:
         raise ValueError("no")
     return x
 
