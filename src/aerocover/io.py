@@ -82,13 +82,19 @@ STAGE_MARK = ".aerocover-stage"
 
 
 def _alive(pid: int) -> bool:
+    """Whether process ``pid`` runs: a killed one its parent has not yet reaped (a zombie) does not."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
     except OSError:
         return True  # another user's process: alive
-    return True
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as f:
+            state = f.read().rpartition(b")")[2].split()[0]
+    except (OSError, IndexError):
+        return True  # no /proc (not Linux): as os.kill says
+    return state not in (b"Z", b"X")
 
 
 def _remove_dead_stages(parent: Path, stem: str) -> None:

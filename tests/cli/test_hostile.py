@@ -97,6 +97,27 @@ def test_a_killed_runs_staging_folder_is_removed_by_the_next_run(tmp_path, capsy
     assert sorted(p.name for p in tmp_path.iterdir()) == [".m.mine.part", "m"]
 
 
+def test_a_killed_runs_staging_folder_is_removed_even_before_its_parent_reaps_it(tmp_path, capsys):
+    # a batch's worker killed while it stages a parcel, its task already given to another worker: the nanny may not
+    # yet have reaped it, and a zombie still answers os.kill(pid, 0)
+    out = tmp_path / "m"
+    child = subprocess.Popen([sys.executable, "-c", (
+        "import time; from aerocover.io import AtomicDir\n"
+        f"stage = AtomicDir({str(out)!r}).__enter__(); print(stage, flush=True); time.sleep(120)")],
+        stdout=subprocess.PIPE, text=True)
+    stage = child.stdout.readline().strip()
+    child.send_signal(signal.SIGKILL)
+    deadline = time.monotonic() + 30
+    while b") Z " not in open(f"/proc/{child.pid}/stat", "rb").read() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    try:
+        assert main(["plan", str(EXAMPLE), "--out", str(out), *FAST]) == 0
+        capsys.readouterr()
+        assert not os.path.exists(stage)
+    finally:
+        child.wait(30)
+
+
 def test_a_refused_run_leaves_no_folder_of_its_making(tmp_path, capsys):
     out = tmp_path / "new"
     assert main(["plan", str(EXAMPLE), "--out", str(out), "--speed", "50", *FAST]) == 2
