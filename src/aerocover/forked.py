@@ -23,6 +23,8 @@ import pickle
 import signal
 import struct
 import sys
+import threading
+from contextlib import contextmanager
 from typing import Callable, Sequence, TypeVar
 
 from .stopping import threads
@@ -46,6 +48,30 @@ def cores() -> int:
     except OSError:
         return 1
     return 2 if free >= 2 and threads(2) >= 2 else 1
+
+
+@contextmanager
+def _signals_held():
+    """SIGINT and SIGTERM held back while forking, and their handlers run after.
+
+    The interpreter runs its fork hooks in Python (logging's releases its
+    lock in the parent); a handler that raised inside one would be ignored,
+    the interrupt lost and the lock left taken. Where signals do not reach
+    this thread's Python code (any thread but the main one), nothing is held.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    held = (signal.SIGINT, signal.SIGTERM)
+    old = {s: signal.signal(s, lambda signum, frame: caught.append(signum)) for s in held}
+    try:
+        yield
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler)
+        for s in caught:
+            signal.raise_signal(s)
 
 
 def split_map(func: Callable[[T], R], items: Sequence[T]) -> list[R]:
@@ -73,48 +99,52 @@ def split_map(func: Callable[[T], R], items: Sequence[T]) -> list[R]:
             yield _INDEX.unpack(got)[0]
 
     read_fd, write_fd = os.pipe()
-    # the objects made so far out of the collector's sight while forking: the child's collections would otherwise
-    # walk them all and copy every page they lie on (Python's gc.freeze documentation)
-    gc.freeze()
-    pid = -1
+    pid, theirs = 0, None
     try:
-        pid = os.fork()
-    finally:
-        if pid != 0:
-            gc.unfreeze()
-    if pid == 0:  # the child: its items, pickled down the pipe, and gone without running the parent's exit code
-        code = 1
-        try:
-            gc.disable()
-            os.close(read_fd)
-            signal.set_wakeup_fd(-1)
-            for s in (signal.SIGINT, signal.SIGTERM):
-                signal.signal(s, signal.SIG_DFL)
-            data = pickle.dumps([(k, func(items[k])) for k in take()], protocol=pickle.HIGHEST_PROTOCOL)
-            with os.fdopen(write_fd, "wb") as f:
-                f.write(data)
-            code = 0
-        finally:
-            os._exit(code)
-    os.close(write_fd)
-    theirs = None
-    with os.fdopen(read_fd, "rb") as pipe:
-        try:
-            for k in take():
-                out[k] = func(items[k])
-            data = pipe.read()
-            _, status = os.waitpid(pid, 0)
-            pid = 0
-            if os.waitstatus_to_exitcode(status) == 0:
-                theirs = pickle.loads(data)
-        finally:
-            os.close(todo_r)
-            if pid:  # interrupted, or failed here: the child goes too
+        with _signals_held():
+            # the objects made so far out of the collector's sight while forking: the child's collections would
+            # otherwise walk them all and copy every page they lie on (Python's gc.freeze documentation)
+            gc.freeze()
+            try:
+                pid = os.fork()
+            finally:
+                if pid != 0:
+                    gc.unfreeze()
+            if pid == 0:  # the child: its items, pickled down the pipe, and gone without running the parent's exit code
+                code = 1
                 try:
-                    os.kill(pid, signal.SIGKILL)
-                    os.waitpid(pid, 0)
-                except (ProcessLookupError, ChildProcessError):
-                    pass
+                    gc.disable()
+                    os.close(read_fd)
+                    signal.set_wakeup_fd(-1)
+                    for s in (signal.SIGINT, signal.SIGTERM):
+                        signal.signal(s, signal.SIG_DFL)
+                    data = pickle.dumps([(k, func(items[k])) for k in take()], protocol=pickle.HIGHEST_PROTOCOL)
+                    with os.fdopen(write_fd, "wb") as f:
+                        f.write(data)
+                    code = 0
+                finally:
+                    os._exit(code)
+        fd, write_fd = write_fd, -1
+        os.close(fd)
+        for k in take():
+            out[k] = func(items[k])
+        fd, read_fd = read_fd, -1
+        with os.fdopen(fd, "rb") as pipe:
+            data = pipe.read()
+        _, status = os.waitpid(pid, 0)
+        pid = 0
+        if os.waitstatus_to_exitcode(status) == 0:
+            theirs = pickle.loads(data)
+    finally:
+        if pid:  # interrupted, or failed here: the child goes too
+            try:
+                os.kill(pid, signal.SIGKILL)
+                os.waitpid(pid, 0)
+            except (ProcessLookupError, ChildProcessError):
+                pass
+        for fd in (todo_r, read_fd, write_fd):
+            if fd >= 0:
+                os.close(fd)
     out.update(theirs or [])
     for k in range(len(items)):  # what the child did not bring back
         if k not in out:

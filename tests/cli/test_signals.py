@@ -10,7 +10,7 @@ import pytest
 
 from aerocover import cli
 from aerocover.forked import cores
-from tests.helpers import DATA
+from tests.helpers import DATA, child_pids
 
 FIELD = DATA / "fr_vineyard_rpg2022_346.geojson"  # 120 cells: auto runs CP-SAT in a thread beside LNS
 
@@ -22,16 +22,7 @@ def test_signal_mid_search_stops_cleanly(tmp_path, signum, code, word):
     # budget it does not finish before the signal comes
     cmd = [sys.executable, "-m", "aerocover", "plan", str(FIELD), "--out", str(out), "--grid-angle", "0", "--work", "300",
            "--progress", "always"]
-    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.PIPE, env={**os.environ, "PYTHONUNBUFFERED": "1"})
-    seen = b""
-    start = time.monotonic()
-    # the progress bar shows once planning has run for a second: the searches are under way
-    while b"planning" not in seen and time.monotonic() - start < 60:
-        chunk = os.read(proc.stderr.fileno(), 256)
-        if not chunk:
-            break
-        seen += chunk
-    assert b"planning" in seen, seen.decode(errors="replace")
+    proc, seen = _started(cmd, b"planning")  # the progress bar shows once planning has run for a second
     time.sleep(1.5)
     sent = time.monotonic()
     proc.send_signal(signum)
@@ -68,18 +59,14 @@ def test_thread_budget_holds_every_search_to_it():
 def test_signal_mid_grid_search_stops_it_and_its_child_process(tmp_path, signum, code):
     out = tmp_path / "m"
     cmd = [sys.executable, "-m", "aerocover", "plan", str(FIELD), "--out", str(out), "-v"]
-    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.PIPE, env={**os.environ, "PYTHONUNBUFFERED": "1"})
-    seen = b""
-    start = time.monotonic()
-    while b"aerocover: field " not in seen and time.monotonic() - start < 60:  # said just before the grid search
-        chunk = os.read(proc.stderr.fileno(), 256)
-        if not chunk:
-            break
-        seen += chunk
-    assert b"aerocover: field " in seen, seen.decode(errors="replace")
-    time.sleep(0.5)
-    kids = _children(proc.pid)
-    assert kids or cores() < 2  # two cores: half the trial grids are laid in a child
+    proc, seen = _started(cmd, b"aerocover: field ")  # said just before the grid search
+    kids, deadline = set(), time.monotonic() + 10
+    while cores() == 2 and not kids and time.monotonic() < deadline:  # two cores: a child lays trial grids
+        time.sleep(0.01)
+        kids = child_pids(proc.pid)
+    assert kids or cores() < 2
+    if not kids:
+        time.sleep(0.5)
     proc.send_signal(signum)
     _, rest = proc.communicate(timeout=60)
     err = (seen + rest).decode(errors="replace")
@@ -90,11 +77,18 @@ def test_signal_mid_grid_search_stops_it_and_its_child_process(tmp_path, signum,
     assert not out.exists() and not list(tmp_path.glob(".m.*"))
 
 
-def _children(pid: int) -> list[int]:
-    try:
-        return [int(k) for t in os.listdir(f"/proc/{pid}/task") for k in open(f"/proc/{pid}/task/{t}/children").read().split()]
-    except OSError:
-        return []
+def _started(cmd: list[str], marker: bytes) -> tuple[subprocess.Popen, bytes]:
+    """``cmd`` started, and its standard error read until it says ``marker``."""
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.PIPE, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    seen = b""
+    start = time.monotonic()
+    while marker not in seen and time.monotonic() - start < 60:
+        chunk = os.read(proc.stderr.fileno(), 256)
+        if not chunk:
+            break
+        seen += chunk
+    assert marker in seen, seen.decode(errors="replace")
+    return proc, seen
 
 
 @pytest.mark.parametrize("carrier", [ImportError, SystemError])
