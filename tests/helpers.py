@@ -7,6 +7,7 @@ The test modules import it as ``tests.helpers``; ``conftest.py`` holds the fixtu
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,6 +23,15 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).resolve().parent / "data"
 EXAMPLE = ROOT / "examples" / "fr_vineyard_rpg2022_846.geojson"
 HOLES = DATA / "ee_field_130_holes.geojson"
+
+
+def child_pids(pid: int) -> set[int]:
+    """The processes ``pid`` has started and not yet reaped (Linux's /proc; empty once ``pid`` is gone)."""
+    tasks = f"/proc/{pid}/task"
+    try:
+        return {int(k) for t in os.listdir(tasks) for k in open(f"{tasks}/{t}/children").read().split()}
+    except OSError:
+        return set()
 
 
 def instance_path(name: str) -> Path:

@@ -10,6 +10,7 @@ import pytest
 
 from aerocover import forked
 from aerocover.stopping import set_threads
+from tests.helpers import child_pids
 
 PARENT = os.getpid()
 two_cores = pytest.mark.skipif(forked.cores() < 2, reason="one core: split_map forks no child")
@@ -81,12 +82,7 @@ def fails_here(x: int) -> int:
 
 @two_cores
 def test_a_parent_that_fails_takes_its_child_with_it():
-    before = children()
+    before = child_pids(PARENT)
     with pytest.raises(ValueError):
         forked.split_map(fails_here, range(12))
-    assert children() == before  # no child is left, running or unreaped
-
-
-def children() -> set[int]:
-    tasks = f"/proc/{os.getpid()}/task"
-    return {int(p) for t in os.listdir(tasks) for p in open(f"{tasks}/{t}/children").read().split()}
+    assert child_pids(PARENT) == before  # no child is left, running or unreaped

@@ -79,14 +79,20 @@ def test_the_lock_goes_with_a_killed_process(tmp_path, capsys):
     assert main(["plan", str(EXAMPLE), "--out", str(out), *FAST]) == 0
 
 
-def test_a_killed_runs_staging_folder_is_removed_by_the_next_run(tmp_path, capsys):
-    out = tmp_path / "m"
+def _staging(out) -> tuple[subprocess.Popen, str]:
+    """A process that stages a half-written mission for ``out`` and waits, and its staging folder."""
     child = subprocess.Popen([sys.executable, "-c", (
         "import time; from aerocover.io import AtomicDir\n"
         f"stage = AtomicDir({str(out)!r}).__enter__(); (stage / 'mission.plan').write_text('half');"
         " print(stage, flush=True); time.sleep(120)")], stdout=subprocess.PIPE, text=True)
     stage = child.stdout.readline().strip()
     assert stage.endswith(".part") and os.path.isdir(stage)
+    return child, stage
+
+
+def test_a_killed_runs_staging_folder_is_removed_by_the_next_run(tmp_path, capsys):
+    out = tmp_path / "m"
+    child, stage = _staging(out)
     child.send_signal(signal.SIGKILL)
     child.wait(30)
     users = tmp_path / ".m.mine.part"  # a folder of the same pattern without aerocover's mark
@@ -101,11 +107,7 @@ def test_a_killed_runs_staging_folder_is_removed_even_before_its_parent_reaps_it
     # a batch's worker killed while it stages a parcel, its task already given to another worker: the nanny may not
     # yet have reaped it, and a zombie still answers os.kill(pid, 0)
     out = tmp_path / "m"
-    child = subprocess.Popen([sys.executable, "-c", (
-        "import time; from aerocover.io import AtomicDir\n"
-        f"stage = AtomicDir({str(out)!r}).__enter__(); print(stage, flush=True); time.sleep(120)")],
-        stdout=subprocess.PIPE, text=True)
-    stage = child.stdout.readline().strip()
+    child, stage = _staging(out)
     child.send_signal(signal.SIGKILL)
     deadline = time.monotonic() + 30
     while b") Z " not in open(f"/proc/{child.pid}/stat", "rb").read() and time.monotonic() < deadline:
