@@ -248,6 +248,22 @@ def test_a_fleet_from_one_spot_shares_the_field(one_spot):
         assert plan.makespan_s <= {2: 0.67, 3: 0.58}[k] * single.mission_time_s(), (k, plan.times_s)
 
 
+def test_the_split_flown_is_the_best_of_those_tried_as_their_missions_fly(one_spot):
+    # the splits are compared by the missions flown (the planner's path or the lawnmower over each part), not by
+    # the planner's paths: fr_vineyard_rpg2022_346's two vehicles flew its band split refined by the planner's
+    # times in 231 s, the bands as cut, flown as lawnmowers, in 213 s
+    from aerocover.fleet.split import SplitParams, split_score
+
+    lam = SplitParams().lam
+    for k, plan in one_spot[1].items():
+        tried = plan.stats["splits_tried"]
+        assert {t["ends"] for t in tried} >= {"bands as cut", "bands"}, k
+        chosen = [t for t in tried if t["chosen"]]
+        assert len(chosen) == 1 and chosen[0]["ends"] == plan.stats["ends"]
+        assert chosen[0]["times_s"] == pytest.approx(plan.times_s, abs=1e-6), k
+        assert all(split_score(chosen[0]["times_s"], lam) <= split_score(t["times_s"], lam) for t in tried), tried
+
+
 def test_the_makespan_bound_holds_below_the_makespan(one_spot):
     single, fleets = one_spot
     for k, plan in fleets.items():

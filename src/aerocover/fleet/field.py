@@ -529,59 +529,77 @@ def plan_fleet_field(
         return seconds, (route, sub)
 
     params = params or FIELD_PARAMS
+    split_params = params.split or SplitParams()
+
+    def flown(k: int, plans_k, owner_k):
+        """Vehicle ``k``'s part flown as fast as it goes: the planner's path or the lawnmower over the part."""
+        problem, (_, (route, sub)) = plans_k.plan(k, owner_k)
+        candidates = [] if o.pattern == "lawnmower" else [("planner's path over the vehicle's part", route)]
+        if o.pattern != "planner":
+            candidates += mower_candidates(sub, problem.cost)
+        endurance_s = vehicles[k].endurance_s if vehicles[k].endurance_s is not None else o.endurance_s
+        reserve_s = 0.0 if endurance_s is None else reserve_seconds(o.reserve_min, endurance_s)
+        batteries = dict(altitude_m=surv.altitude_m, max_items=o.max_items, split=o.split_missions,
+                         endurance_s=None if endurance_s is None else endurance_s - reserve_s)
+        route, tried = fastest(sub, problem.cost, *points_m[k], no_fly_zones(fld, o.holes), candidates, batteries,
+                               terrain=terrains[k], held=o.heading == "grid")
+        seconds = next(c["flight_time_s"] for c in tried if c["chosen"])
+        return seconds, (problem, route, sub, tried, endurance_s, reserve_s)
+
+    # Every split is judged by its missions as they are flown (the planner's path or the lawnmower over each
+    # part, whichever is faster), not by the planner's paths alone: a band of whole lines flown as a lawnmower
+    # is often faster than any path the refinement of its borders leads to.
+    tried_splits = []  # (label, fleet, planner, owner, stats, flown parts)
+
+    def judge(label: str, fleet_c, plans_c, owner_c, stats_c) -> None:
+        parts = [flown(k, plans_c, owner_c) for k in range(fleet_c.k)]
+        tried_splits.append((label, fleet_c, plans_c, owner_c, stats_c, parts))
+
     plans = _Planner(fleet, plan_part, strict=False, name=str(o.planner))
-    near, stats_ = None, {}
+    failure = None
     try:
         owner, how, stats_ = search_split(fleet, plans, split=split, params=params)
-        stats_.update(split=how, ends="nearest")
-        near = [plans.time(k, owner) for k in range(fleet.k)]
+        judge("nearest", fleet, plans, owner, dict(stats_, split=how, ends="nearest"))
     except (InputError, NoPathError) as e:  # from one spot the nearest cells may not even be joined
         if split != "balanced" or fleet.k == 1:
             raise
         failure = e
     if split == "balanced" and fleet.k > 1:
         # the split by bands of lines, each vehicle's ends then chosen in its band (.bands): from one spot the
-        # nearest cells can wall a vehicle in. Both are planned; the one with the shorter makespan is flown.
-        split_params = params.split or SplitParams()
+        # nearest cells can wall a vehicle in. The bands as cut and as refined are planned beside the nearest
+        # ends' split; the one whose missions have the shortest makespan is flown.
         if banded_splits is None:
             banded_splits = band_splits(fg.grid, centres, fg.m_to_rc, points_m, costs)
-        planned = None
         if banded_splits:  # the best by its estimate (planning the four best was no faster, and four times as long)
-            banded = banded_splits[0][1]
+            cut = banded_splits[0][1]
             try:
-                fleet_b = fleet_with(ends_in_areas(banded, fg.nearest_cells, points_m))
-                banded, _ = polish(fleet_b, banded, lam=split_params.lam)
+                fleet_b = fleet_with(ends_in_areas(cut, fg.nearest_cells, points_m))
+            except ValueError:  # an area of one cell
+                fleet_b = None
+            if fleet_b is not None:
                 plans_b = _Planner(fleet_b, plan_part, strict=False, name=str(o.planner))
-                owner_b, _, stats_b = search_split(fleet_b, plans_b, split=banded, params=BAND_PARAMS, improve=True)
-                planned = [plans_b.time(k, owner_b) for k in range(fleet.k)]
-            except (ValueError, InputError, NoPathError):  # an area of one cell; no path found over a band
-                pass
-        if planned is not None:
-            if near is None:
-                stats_ = {**stats_b, "split": "balanced", "ends": "bands", "nearest_ends": str(failure)}
-                fleet, plans, owner = fleet_b, plans_b, owner_b
-            else:
-                stats_.update(nearest_ends_makespan_s=max(near), band_ends_makespan_s=max(planned))
-                if split_score(planned, split_params.lam) < split_score(near, split_params.lam) - 1e-9:
-                    stats_b["plans"] += stats_["plans"]
-                    stats_ = {**stats_, **stats_b, "split": how, "ends": "bands"}
-                    fleet, plans, owner = fleet_b, plans_b, owner_b
-        if near is None and stats_.get("ends") != "bands":
+                for label, improve in (("bands as cut", False), ("bands", True)):
+                    try:
+                        start = polish(fleet_b, cut, lam=split_params.lam)[0] if improve else cut
+                        owner_b, _, stats_b = search_split(fleet_b, plans_b, split=start, params=BAND_PARAMS,
+                                                           improve=improve)
+                        judge(label, fleet_b, plans_b, owner_b, dict(stats_b, split="balanced", ends=label))
+                    except (InputError, NoPathError):  # no path found over a band
+                        pass
+        if not tried_splits:
             raise failure
+    scores = [split_score([t for t, _ in parts], split_params.lam) for *_, parts in tried_splits]
+    best = int(np.argmin(scores))  # the first of equals: the nearest ends, then the bands as cut
+    label, fleet, plans, owner, stats_, parts = tried_splits[best]
+    stats_ = dict(stats_, plans=int(sum({id(t[2]): t[2].plans for t in tried_splits}.values())))
+    stats_["splits_tried"] = [{"ends": t[0], "makespan_s": max(s for s, _ in t[5]), "times_s": [s for s, _ in t[5]],
+                               "chosen": i == best} for i, t in enumerate(tried_splits)]
+    if failure is not None:
+        stats_["nearest_ends"] = str(failure)
     field_plans = []
     warnings = []
     for k, v in enumerate(vehicles):
-        problem, (_, (route, sub)) = plans.plan(k, owner)
-        # the vehicle's own part flown as fast as it goes: the planner's path or the lawnmower over the part
-        candidates = [] if o.pattern == "lawnmower" else [("planner's path over the vehicle's part", route)]
-        if o.pattern != "planner":
-            candidates += mower_candidates(sub, problem.cost)
-        endurance_s = v.endurance_s if v.endurance_s is not None else o.endurance_s
-        reserve_s = 0.0 if endurance_s is None else reserve_seconds(o.reserve_min, endurance_s)
-        batteries = dict(altitude_m=surv.altitude_m, max_items=o.max_items, split=o.split_missions,
-                         endurance_s=None if endurance_s is None else endurance_s - reserve_s)
-        route, tried = fastest(sub, problem.cost, *points_m[k], no_fly_zones(fld, o.holes), candidates, batteries,
-                               terrain=terrains[k], held=o.heading == "grid")
+        _, (problem, route, sub, tried, endurance_s, reserve_s) = parts[k]
         part = make_field_plan(
             fld, surv, sub, choice, route, problem.cost, takeoff=v.takeoff, landing=v.landing or v.takeoff,
             takeoff_m=points_m[k][0], landing_m=points_m[k][1], note=notes[k], trigger=o.trigger, seed=seeds[k],
