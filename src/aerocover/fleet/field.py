@@ -531,12 +531,8 @@ def plan_fleet_field(
     params = params or FIELD_PARAMS
     split_params = params.split or SplitParams()
 
-    def flown(k: int, plans_k, owner_k):
-        """Vehicle ``k``'s part flown as fast as it goes: the planner's path or the lawnmower over the part."""
-        problem, (_, (route, sub)) = plans_k.plan(k, owner_k)
-        candidates = [] if o.pattern == "lawnmower" else [("planner's path over the vehicle's part", route)]
-        if o.pattern != "planner":
-            candidates += mower_candidates(sub, problem.cost)
+    def fly(k: int, problem, sub: FieldGrid, candidates):
+        """Vehicle ``k``'s part flown by the fastest of ``candidates``, timed as its mission flies: ``(seconds, ...)``."""
         endurance_s = vehicles[k].endurance_s if vehicles[k].endurance_s is not None else o.endurance_s
         reserve_s = 0.0 if endurance_s is None else reserve_seconds(o.reserve_min, endurance_s)
         batteries = dict(altitude_m=surv.altitude_m, max_items=o.max_items, split=o.split_missions,
@@ -545,6 +541,27 @@ def plan_fleet_field(
                                terrain=terrains[k], held=o.heading == "grid")
         seconds = next(c["flight_time_s"] for c in tried if c["chosen"])
         return seconds, (problem, route, sub, tried, endurance_s, reserve_s)
+
+    def flown(k: int, plans_k, owner_k):
+        """Vehicle ``k``'s part flown as fast as it goes: the planner's path or the lawnmower over the part."""
+        problem, (_, (route, sub)) = plans_k.plan(k, owner_k)
+        candidates = [] if o.pattern == "lawnmower" else [("planner's path over the vehicle's part", route)]
+        if o.pattern != "planner":
+            candidates += mower_candidates(sub, problem.cost)
+        return fly(k, problem, sub, candidates)
+
+    def mowed(owner_c) -> float:
+        """The score of a split of bands with every part flown as the lawnmower over it (no planner run)."""
+        try:
+            fleet_c = fleet_with(ends_in_areas(owner_c, fg.nearest_cells, points_m))
+            times = []
+            for k in range(fleet_c.k):
+                problem = fleet_c.subproblem(k, np.flatnonzero(owner_c == k))
+                sub = sub_grid(problem)[1]
+                times.append(fly(k, problem, sub, mower_candidates(sub, problem.cost))[0])
+        except (ValueError, InputError):  # an area of one cell; no leg with headway in the wind
+            return math.inf
+        return split_score(times, split_params.lam)
 
     # Every split is judged by its missions as they are flown (the planner's path or the lawnmower over each
     # part, whichever is faster), not by the planner's paths alone: a band of whole lines flown as a lawnmower
@@ -570,22 +587,38 @@ def plan_fleet_field(
         # ends' split; the one whose missions have the shortest makespan is flown.
         if banded_splits is None:
             banded_splits = band_splits(fg.grid, centres, fg.m_to_rc, points_m, costs)
-        if banded_splits:  # the best by its estimate (planning the four best was no faster, and four times as long)
-            cut = banded_splits[0][1]
-            try:
-                fleet_b = fleet_with(ends_in_areas(cut, fg.nearest_cells, points_m))
-            except ValueError:  # an area of one cell
-                fleet_b = None
-            if fleet_b is not None:
+        if banded_splits:
+            # planned as cut: the best by its estimate and, where lawnmowers may fly the parts, the one they fly
+            # fastest (planning all four with the planner was no faster, and four times as long); the faster of
+            # them as flown is then refined
+            cuts = [("bands as cut", banded_splits[0][1])]
+            if o.pattern != "planner" and len(banded_splits) > 1:
+                mown = min((owner_c for _, owner_c in banded_splits), key=mowed)
+                if not np.array_equal(mown, cuts[0][1]):
+                    cuts.append(("bands as cut, fastest as lawnmowers", mown))
+            refine = None
+            for label, cut in cuts:
+                try:
+                    fleet_b = fleet_with(ends_in_areas(cut, fg.nearest_cells, points_m))
+                except ValueError:  # an area of one cell
+                    continue
                 plans_b = _Planner(fleet_b, plan_part, strict=False, name=str(o.planner))
-                for label, improve in (("bands as cut", False), ("bands", True)):
-                    try:
-                        start = polish(fleet_b, cut, lam=split_params.lam)[0] if improve else cut
-                        owner_b, _, stats_b = search_split(fleet_b, plans_b, split=start, params=BAND_PARAMS,
-                                                           improve=improve)
-                        judge(label, fleet_b, plans_b, owner_b, dict(stats_b, split="balanced", ends=label))
-                    except (InputError, NoPathError):  # no path found over a band
-                        pass
+                try:
+                    owner_b, _, stats_b = search_split(fleet_b, plans_b, split=cut, params=BAND_PARAMS, improve=False)
+                    judge(label, fleet_b, plans_b, owner_b, dict(stats_b, split="balanced", ends=label))
+                    score = split_score([t for t, _ in tried_splits[-1][5]], split_params.lam)
+                except (InputError, NoPathError):  # no path found over a band
+                    score = math.inf
+                if refine is None or score < refine[0]:
+                    refine = (score, cut, fleet_b, plans_b)
+            if refine is not None:
+                _, cut, fleet_b, plans_b = refine
+                try:
+                    owner_b, _, stats_b = search_split(fleet_b, plans_b, split=polish(fleet_b, cut, lam=split_params.lam)[0],
+                                                       params=BAND_PARAMS, improve=True)
+                    judge("bands", fleet_b, plans_b, owner_b, dict(stats_b, split="balanced", ends="bands"))
+                except (InputError, NoPathError):
+                    pass
         if not tried_splits:
             raise failure
     scores = [split_score([t for t, _ in parts], split_params.lam) for *_, parts in tried_splits]
