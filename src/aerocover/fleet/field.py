@@ -35,6 +35,7 @@ a fleet file (:func:`read_fleet_file`), TOML or JSON::
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import math
 import os
@@ -573,14 +574,25 @@ def plan_fleet_field(
         tried_splits.append((label, fleet_c, plans_c, owner_c, stats_c, parts))
 
     plans = _Planner(fleet, plan_part, strict=False, name=str(o.planner))
-    failure = None
-    try:
-        owner, how, stats_ = search_split(fleet, plans, split=split, params=params)
-        judge("nearest", fleet, plans, owner, dict(stats_, split=how, ends="nearest"))
-    except (InputError, NoPathError) as e:  # from one spot the nearest cells may not even be joined
-        if split != "balanced" or fleet.k == 1:
-            raise
-        failure = e
+    failures = []
+
+    def nearest() -> None:
+        """The split grown from every vehicle's take-off and landing cells nearest its points (.plan)."""
+        try:
+            owner, how, stats_ = search_split(fleet, plans, split=split, params=params)
+            judge("nearest", fleet, plans, owner, dict(stats_, split=how, ends="nearest"))
+        except (InputError, NoPathError) as e:  # from one spot the nearest cells may not even be joined
+            if split != "balanced" or fleet.k == 1:
+                raise
+            failures.append(e)
+
+    # Launched from one spot (every take-off point within a cell's length of the others), the nearest cells all
+    # lie in one corner, and the split grown from them lost to the bands on every field of the one-spot
+    # benchmark; it is searched there only where no split by bands can be planned.
+    spread = max((float(np.hypot(*(a[0] - b[0]))) for a, b in itertools.combinations(points_m, 2)), default=0.0)
+    one_spot = split == "balanced" and fleet.k > 1 and spread <= max(cell)
+    if not one_spot:
+        nearest()
     if split == "balanced" and fleet.k > 1:
         # the split by bands of lines, each vehicle's ends then chosen in its band (.bands): from one spot the
         # nearest cells can wall a vehicle in. The bands as cut and as refined are planned beside the nearest
@@ -619,16 +631,20 @@ def plan_fleet_field(
                     judge("bands", fleet_b, plans_b, owner_b, dict(stats_b, split="balanced", ends="bands"))
                 except (InputError, NoPathError):
                     pass
+        if not tried_splits and one_spot:
+            nearest()
         if not tried_splits:
-            raise failure
+            raise failures[0]
     scores = [split_score([t for t, _ in parts], split_params.lam) for *_, parts in tried_splits]
     best = int(np.argmin(scores))  # the first of equals: the nearest ends, then the bands as cut
     label, fleet, plans, owner, stats_, parts = tried_splits[best]
     stats_ = dict(stats_, plans=int(sum({id(t[2]): t[2].plans for t in tried_splits}.values())))
     stats_["splits_tried"] = [{"ends": t[0], "makespan_s": max(s for s, _ in t[5]), "times_s": [s for s, _ in t[5]],
                                "chosen": i == best} for i, t in enumerate(tried_splits)]
-    if failure is not None:
-        stats_["nearest_ends"] = str(failure)
+    if failures:
+        stats_["nearest_ends"] = str(failures[0])
+    elif one_spot and all(t[0] != "nearest" for t in tried_splits):
+        stats_["nearest_ends"] = f"not searched: every take-off point within {spread:.0f} m of the others"
     field_plans = []
     warnings = []
     for k, v in enumerate(vehicles):
