@@ -199,8 +199,9 @@ def test_a_fleet_vehicle_with_its_own_airspeed(tmp_path):
                      '[[vehicle]]\ntakeoff = [3.19636, 43.38180]\n')
     vehicles = read_fleet_file(fleet)
     assert vehicles[0].max_airspeed == 6.0 and vehicles[1].max_airspeed is None
+    # the split by the take-off points alone (the balanced split's search is not what this is about)
     plan = plan_fleet_field(EXAMPLE, vehicles, PlanOptions(camera="rededge-mx", pattern="lawnmower", grid_angle=140,
-                                                           work=0.3))
+                                                           work=0.3), split="voronoi")
     speeds = [(v.mission.speed_m_s, v.summary()["mission"]["speed_limited_by"]) for v in plan.plans]
     assert speeds == [(6.0, "airspeed"), (10.0, "airspeed")]
     assert Vehicle(max_airspeed=6.0).max_airspeed == 6.0
