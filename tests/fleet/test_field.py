@@ -399,3 +399,17 @@ def test_a_fleet_slower_than_one_vehicle_alone_is_said(fleet_plan):
     assert said[0] in plan.summary()["warnings"]
     # two vehicles from the field's two ends share it and are done sooner: nothing to say
     assert not [w for w in fleet_plan.warnings if "alone would fly" in w]
+
+
+def test_the_map_gives_each_vehicle_the_turns_its_summary_gives(one_spot):
+    # the legend counted the grid path's turns: a lawnmower over a band, whose U-turns are no turns of its path of
+    # cells, was drawn with "0 turns" beside a summary of 8
+    from aerocover.fleet.plot import vehicle_label
+
+    for plan in one_spot[1].values():
+        s = plan.summary()["fleet"]
+        for k, v in enumerate(s["vehicles"]):
+            assert f", {v['turns']} turns," in vehicle_label(plan, k, s["schedule"])
+    routes = [(p.route.cost.turns, v["turns"]) for plan in one_spot[1].values()
+              for p, v in zip(plan.plans, plan.summary()["fleet"]["vehicles"])]
+    assert any(a != b for a, b in routes), routes  # the case the legend got wrong is among them

@@ -65,6 +65,19 @@ def save_fleet_plot(result: FleetResult, path: str | os.PathLike, xy: np.ndarray
     write_with_atomic(path, lambda tmp: fig.savefig(tmp, dpi=120, format="png", metadata=png_metadata(), bbox_inches="tight"))
 
 
+def vehicle_label(plan, k: int, sched: dict | None) -> str:
+    """The legend's line of vehicle ``k``: its cells, its turns as flown (as the summary counts them), its minutes.
+
+    ``sched`` is the fleet summary's ``schedule`` (``None`` unscheduled).
+    """
+    from ..mission.waypoints import flown_turns
+
+    p = plan.plans[k]
+    when = f", starts {sched['vehicles'][k]['start_s']:.0f} s" if sched is not None else ""
+    return (f"{plan.names[k]}: {p.grid.n} cells, {flown_turns(p.waypoints.xy)[0]} turns,"
+            f" {p.mission_time_s() / 60:.1f} min{when}")
+
+
 def save_fleet_map(plan, path: str | os.PathLike, dpi: int = 120) -> None:
     """``map.png`` of a field fleet: the field and holes, every vehicle's cells and flight in its colour.
 
@@ -95,10 +108,7 @@ def save_fleet_map(plan, path: str | os.PathLike, dpi: int = 120) -> None:
             ax.add_patch(MplPolygon(xy, closed=True, fc=colour, ec="none", alpha=0.18))
         pts = p.grid.centres_m[p.route.cells] - c0
         full = np.vstack([p.takeoff_m - c0, pts, p.landing_m - c0])
-        minutes = p.mission_time_s() / 60
-        when = f", starts {sched['vehicles'][k]['start_s']:.0f} s" if sched is not None else ""
-        ax.plot(full[1:-1, 0], full[1:-1, 1], color=colour, lw=1.5,
-                label=f"{plan.names[k]}: {p.grid.n} cells, {p.route.cost.turns} turns, {minutes:.1f} min{when}")
+        ax.plot(full[1:-1, 0], full[1:-1, 1], color=colour, lw=1.5, label=vehicle_label(plan, k, sched))
         ax.plot(full[:2, 0], full[:2, 1], color=colour, lw=1.0, ls="--")
         ax.plot(full[-2:, 0], full[-2:, 1], color=colour, lw=1.0, ls="--")
         shot = p.route.photo
