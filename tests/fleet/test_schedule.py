@@ -92,3 +92,23 @@ def test_one_vehicle_needs_no_schedule_and_bad_separations_are_refused():
     assert s.least_m == np.inf and s.cost_s == 0 and s.slots == (Slot(),)
     with pytest.raises(ValueError):
         schedule([_out_and_back(0, 0)], -1.0)
+
+
+def test_a_vehicle_given_a_transit_height_draws_its_detours_where_its_mission_flies_them(tmp_path):
+    # the map marked the detours round a hole on the plan's waypoints by the mission's cells, which a transit
+    # height lengthens by a waypoint at each end: an IndexError, and no map, for ee_field_130_holes's four
+    # vehicles from one spot
+    from pathlib import Path
+
+    from aerocover.fleet.schedule import scheduled
+    from aerocover.mission import plan_field
+    from aerocover.mission.export.map import save_map
+    from aerocover.mission.waypoints import DETOUR
+
+    field = Path(__file__).parents[1] / "data" / "ee_field_130_holes.geojson"
+    plan = plan_field(field, pattern="lawnmower", takeoff=(23.80505, 58.84381), altitude_m=80, grid_angle=45)
+    assert (plan.mission.cells == DETOUR).any()
+    raised = scheduled(plan, Slot(transit_alt_m=95.0))
+    assert len(raised.mission.cells) == len(plan.mission.cells) + 2
+    save_map(raised, tmp_path / "map.png")
+    assert (tmp_path / "map.png").stat().st_size > 0

@@ -182,12 +182,15 @@ def save_map(plan: "FieldPlan", path: str | Path, dpi: int = 120) -> None:
     if plan.route.transit:
         over = fg.centres_m[plan.route.cells[~plan.route.photo]] - c0
         ax.scatter(over[:, 0], over[:, 1], s=22, marker="x", color="#ef6c00", zorder=4, label="transit (no photo)")
+    # the mission's own waypoints: a fleet's schedule may add some (a transit height above its first and last)
+    x, y = plan.field.projection.forward(mission.lonlat[:, 0], mission.lonlat[:, 1])
+    at = np.column_stack([x, y]) - c0
     around = mission.cells == DETOUR
     if around.any():
-        ax.scatter(pts[around, 0], pts[around, 1], s=10, marker="s", color="#757575", zorder=4, label="detour around a hole")
+        ax.scatter(at[around, 0], at[around, 1], s=10, marker="s", color="#757575", zorder=4, label="detour around a hole")
     added = mission.cells == TERRAIN
     if added.any():
-        ax.scatter(pts[added, 0], pts[added, 1], s=16, marker="d", color="#6d4c41", zorder=4,
+        ax.scatter(at[added, 0], at[added, 1], s=16, marker="d", color="#6d4c41", zorder=4,
                    label=f"added for the terrain ({int(added.sum())})")
     if len(pts) > 2:
         d = np.diff(pts, axis=0)
