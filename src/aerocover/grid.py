@@ -160,6 +160,16 @@ class Grid:
                 out.append([self.index[r, run] for run in np.split(cols, breaks)])
         return out
 
+    def col_runs(self) -> list[list[np.ndarray]]:
+        """Per column that has cells, its runs of cells one above the other (cell indices by increasing row)."""
+        out = []
+        for c in range(self.shape[1]):
+            rows = np.flatnonzero(self.mask[:, c])
+            if len(rows):
+                breaks = np.flatnonzero(np.diff(rows) > 1) + 1
+                out.append([self.index[run, c] for run in np.split(rows, breaks)])
+        return out
+
     def degree(self) -> np.ndarray:
         """Number of neighbours of every cell."""
         return (self.neighbours >= 0).sum(axis=1)

@@ -227,7 +227,8 @@ def band_estimate(splits) -> float:
     return splits[0][0] if splits else math.inf
 
 
-def fleet_grid(laid, lay, angles: Sequence[float], points_m, costs_for, margin: float = FLEET_ANGLE_MARGIN):
+def fleet_grid(laid, lay, angles: Sequence[float], points_m, costs_for, margin: float = FLEET_ANGLE_MARGIN,
+               judge=None):
     """The grid whose split by bands promises the fleet the shortest makespan.
 
     ``laid`` is the lawnmower search's grid (``(FieldGrid, AngleChoice)``,
@@ -240,31 +241,47 @@ def fleet_grid(laid, lay, angles: Sequence[float], points_m, costs_for, margin: 
     is more than ``margin`` faster than the search's
     (:data:`FLEET_ANGLE_MARGIN`).
 
-    Returns ``(FieldGrid, AngleChoice, splits)``: the choice naming what
-    the fleet compared, and the chosen grid's :func:`band_splits`.
+    The estimate sweeps each band straight through, which a band broken by
+    a hole or a concavity does not fly. So with ``judge(fg, splits)``, the
+    makespan of a grid's best split flown as lawnmowers over its bands, the
+    grid that flies fastest so is returned too where it is another and
+    more than ``margin`` faster so than the estimate's: both are worth
+    planning (lawnmowers are no bound either way: a planner's path may do
+    better, as zigzagging over two lines at once).
+
+    Returns ``(FieldGrid, AngleChoice, splits, other)``: the choice naming
+    what the fleet compared, the chosen grid's :func:`band_splits`, and
+    ``other`` ``None`` or the lawnmowers' ``(FieldGrid, AngleChoice, splits)``.
     """
     def scored(fg):
         splits = band_splits(fg.grid, fg.centres_m, fg.m_to_rc, points_m, costs_for(fg))
         return band_estimate(splits), fg, splits
 
     fg0, choice = laid
-    own = scored(fg0)
-    tried = [(fg0.angle_deg, own[0], fg0.grid.n)]
-    best = (math.inf, None, None)
+    grids = [scored(fg0)]
     for a in angles:
         fg = lay(a)
-        if fg is None:
-            continue
-        this = scored(fg)
-        tried.append((fg.angle_deg, this[0], fg.grid.n))
-        if this[0] < best[0]:
-            best = this
+        if fg is not None:
+            grids.append(scored(fg))
+    tried = tuple((g.angle_deg, est, g.grid.n) for est, g, _ in grids)
+
+    def chosen(est, fg, splits, score):
+        return fg, dataclasses.replace(choice, angle_deg=fg.angle_deg, estimated_time_s=float(score), tried=tried,
+                                       fleet=True, grids=choice.grids + len(tried) - 1,
+                                       phase=choice.phase if fg is fg0 else (0.0, 0.0), cells=fg.grid.n), splits
+
+    own = grids[0]
+    best = min(grids[1:], key=lambda t: t[0], default=own)
     if not best[0] < own[0] * (1 - margin):
         best = own
-    best_s, fg, splits = best
-    return fg, dataclasses.replace(choice, angle_deg=fg.angle_deg, estimated_time_s=float(best_s), tried=tuple(tried),
-                                   fleet=True, grids=choice.grids + len(tried) - 1,
-                                   phase=choice.phase if fg is fg0 else (0.0, 0.0), cells=fg.grid.n), splits
+    other = None
+    if judge is not None:
+        flown = [(judge(g, splits) if splits else math.inf, i) for i, (_, g, splits) in enumerate(grids)]
+        mine = next(f for f, i in flown if grids[i] is best)
+        fastest, i = min(flown)
+        if grids[i] is not best and fastest < mine * (1 - margin):
+            other = chosen(*grids[i], fastest)
+    return (*chosen(*best, best[0]), other)
 
 
 def ends_in_areas(owner: np.ndarray, nearest_to, points_m) -> list[tuple[int, int]]:

@@ -473,61 +473,33 @@ def plan_fleet_field(
     cell = surv.cell_size
     fg, choice = lay_grid(fld, surv, o.grid_angle, base_flight, connectivity=o.connectivity, max_cells=o.max_cells,
                           cells=o.cells, min_views=o.min_views)
+
     def costs_on(g: FieldGrid) -> list[CostModel]:
         return [CostModel(objective="time", cell_size=cell, flight=f, waypoints=o.waypoints, grid_angle=g.angle_deg)
                 for f in flights]
 
-    banded_splits = None  # the grid's splits by bands, where the fleet's choice of the grid has made them
-    if choice is not None and len(vehicles) > 1:
-        # the angle for the fleet: its split by bands, estimated on grids at other angles (.bands.fleet_grid)
-        def lay_at(angle: float) -> FieldGrid | None:
-            try:
-                return lay_grid(fld, surv, angle, base_flight, connectivity=o.connectivity, max_cells=o.max_cells,
-                                cells=o.cells, min_views=o.min_views)[0]
-            except InputError:  # lines that cannot be flown in the wind, too many cells, no cell
-                return None
-
-        angles = edge_bearings(fld.utm, count=3) + [float(a) for a in np.arange(0.0, 180.0, FLEET_ANGLE_STEP_DEG)]
-        fg, choice, banded_splits = fleet_grid((fg, choice), lay_at, angles, points_m, costs_on)
-    costs = costs_on(fg)
-    centres = fg.centres_m
-
-    def fleet_with(pairs: list[tuple[int, int]]) -> FleetProblem:
-        """The fleet with these take-off and landing cells, its transit legs timed to and from them."""
-        overhead = [flight_time(np.vstack([tk_m, centres[s]]), f) + flight_time(np.vstack([centres[e], ld_m]), f)
+    def fleet_with(pairs: list[tuple[int, int]], g: FieldGrid | None = None) -> FleetProblem:
+        """The fleet on grid ``g`` (the fleet's) with these take-off and landing cells, its transit legs timed."""
+        g = fg if g is None else g
+        on = costs_on(g)
+        overhead = [flight_time(np.vstack([tk_m, g.centres_m[s]]), f) + flight_time(np.vstack([g.centres_m[e], ld_m]), f)
                     for (tk_m, ld_m), (s, e), f in zip(points_m, pairs, flights)]
-        rc = fg.grid.cell_rc
+        rc = g.grid.cell_rc
         return make_fleet(
-            fg.grid, [(tuple(rc[s].tolist()), tuple(rc[e].tolist())) for s, e in pairs], costs[0], costs=costs,
+            g.grid, [(tuple(rc[s].tolist()), tuple(rc[e].tolist())) for s, e in pairs], on[0], costs=on,
             overhead_s=overhead, names=names, endurance_s=[None if v.endurance_s is None else v.endurance_s - reserve_seconds(o.reserve_min, v.endurance_s)
                          for v in vehicles], name=fld.name,
         )
 
-    fleet = fleet_with(_vehicle_cells(fg, points_m))
-    _, seeds = _child_seeds(o.seed, fleet.k)
-    stop = Stop(time_limit=o.time_limit or None, work=o.work)
-
-    def sub_grid(problem) -> tuple[np.ndarray, FieldGrid]:
+    def sub_grid(problem, g: FieldGrid | None = None) -> tuple[np.ndarray, FieldGrid]:
+        g = fg if g is None else g
         rc = problem.grid.cell_rc
-        cells = fg.grid.index[rc[:, 0], rc[:, 1]]
+        cells = g.grid.index[rc[:, 0], rc[:, 1]]
         sub = dataclasses.replace(
-            fg, grid=problem.grid, centres_m=fg.centres_m[cells], lonlat=fg.lonlat[cells],
-            inside_share=fg.inside_share[cells],
+            g, grid=problem.grid, centres_m=g.centres_m[cells], lonlat=g.lonlat[cells],
+            inside_share=g.inside_share[cells],
         )
         return cells, sub
-
-    def plan_part(k: int, problem):
-        cells, sub = sub_grid(problem)
-        tk_m, ld_m = points_m[k]
-        by_takeoff = sub.nearest_cells(tk_m)
-        by_landing = sub.nearest_cells(ld_m)
-        start_order = np.concatenate(([problem.start], by_takeoff[by_takeoff != problem.start]))
-        end_order = np.concatenate(([problem.end], by_landing[by_landing != problem.end]))
-        landing_xy = path_xy(sub.m_to_rc(ld_m), problem.cost)[0]
-        route = plan_route(problem.grid, start_order, end_order, problem.cost, planner=o.planner, rng=seeds[k],
-                           stop=stop, callback=callback, landing_xy=landing_xy)
-        seconds = flight_time(np.vstack([tk_m, sub.centres_m[route.cells], ld_m]), problem.cost.flight, problem.cost.waypoints)
-        return seconds, (route, sub)
 
     params = params or FIELD_PARAMS
     split_params = params.split or SplitParams()
@@ -548,43 +520,129 @@ def plan_fleet_field(
         problem, (_, (route, sub)) = plans_k.plan(k, owner_k)
         candidates = [] if o.pattern == "lawnmower" else [("planner's path over the vehicle's part", route)]
         if o.pattern != "planner":
-            candidates += mower_candidates(sub, problem.cost)
+            candidates += mower_candidates(sub, problem.cost, columns=True)
         return fly(k, problem, sub, candidates)
 
-    def mowed(owner_c) -> float:
-        """The score of a split of bands with every part flown as the lawnmower over it (no planner run)."""
-        try:
-            fleet_c = fleet_with(ends_in_areas(owner_c, fg.nearest_cells, points_m))
-            times = []
-            for k in range(fleet_c.k):
-                problem = fleet_c.subproblem(k, np.flatnonzero(owner_c == k))
-                sub = sub_grid(problem)[1]
-                times.append(fly(k, problem, sub, mower_candidates(sub, problem.cost))[0])
-        except (ValueError, InputError):  # an area of one cell; no leg with headway in the wind
-            return math.inf
-        return split_score(times, split_params.lam)
+    mown: dict[tuple[int, bytes], list[float]] = {}
+    mown_on: list[FieldGrid] = []  # the grids of mown's keys, kept alive so that their ids stay theirs
+
+    def mowed(owner_c, g: FieldGrid | None = None) -> list[float]:
+        """Every vehicle's seconds over a split of bands on grid ``g`` (the fleet's), flying the lawnmower over its part.
+
+        No planner runs; each part is timed as its mission flies (:func:`fastest`); ``inf`` where the split
+        cannot be flown so. Cached.
+        """
+        g = fg if g is None else g
+        key = (id(g), np.asarray(owner_c).tobytes())
+        if key not in mown:
+            mown_on.append(g)
+            try:
+                fleet_c = fleet_with(ends_in_areas(owner_c, g.nearest_cells, points_m), g)
+                times = []
+                for k in range(fleet_c.k):
+                    problem = fleet_c.subproblem(k, np.flatnonzero(owner_c == k))
+                    sub = sub_grid(problem, g)[1]
+                    times.append(fly(k, problem, sub, mower_candidates(sub, problem.cost, columns=True))[0])
+                mown[key] = times
+            except (ValueError, InputError):  # an area of one cell; no leg with headway in the wind
+                mown[key] = [math.inf] * len(vehicles)
+        return mown[key]
+
+    grids = None  # the grids to split by bands and their splits, where the fleet's choice of the grid made them
+    if choice is not None and len(vehicles) > 1:
+        # the angle for the fleet: its split by bands, estimated on grids at other angles (.bands.fleet_grid)
+        def lay_at(angle: float) -> FieldGrid | None:
+            try:
+                return lay_grid(fld, surv, angle, base_flight, connectivity=o.connectivity, max_cells=o.max_cells,
+                                cells=o.cells, min_views=o.min_views)[0]
+            except InputError:  # lines that cannot be flown in the wind, too many cells, no cell
+                return None
+
+        angles = edge_bearings(fld.utm, count=3) + [float(a) for a in np.arange(0.0, 180.0, FLEET_ANGLE_STEP_DEG)]
+        as_mowers = None if o.pattern == "planner" else (
+            lambda g, splits: min(max(mowed(owner_c, g)) for _, owner_c in splits))
+        fg, choice, banded, other = fleet_grid((fg, choice), lay_at, angles, points_m, costs_on, judge=as_mowers)
+        grids = [(fg, choice, banded)] + ([other] if other is not None else [])
+
+    fleet = fleet_with(_vehicle_cells(fg, points_m))
+    _, seeds = _child_seeds(o.seed, fleet.k)
+    stop = Stop(time_limit=o.time_limit or None, work=o.work)
+
+    def part_planner(g: FieldGrid):
+        """The planner of a vehicle's part of grid ``g``: its route from its take-off point to its landing point."""
+        def plan_part(k: int, problem):
+            cells, sub = sub_grid(problem, g)
+            tk_m, ld_m = points_m[k]
+            by_takeoff = sub.nearest_cells(tk_m)
+            by_landing = sub.nearest_cells(ld_m)
+            start_order = np.concatenate(([problem.start], by_takeoff[by_takeoff != problem.start]))
+            end_order = np.concatenate(([problem.end], by_landing[by_landing != problem.end]))
+            landing_xy = path_xy(sub.m_to_rc(ld_m), problem.cost)[0]
+            route = plan_route(problem.grid, start_order, end_order, problem.cost, planner=o.planner, rng=seeds[k],
+                               stop=stop, callback=callback, landing_xy=landing_xy)
+            seconds = flight_time(np.vstack([tk_m, sub.centres_m[route.cells], ld_m]), problem.cost.flight,
+                                  problem.cost.waypoints)
+            return seconds, (route, sub)
+
+        return plan_part
 
     # Every split is judged by its missions as they are flown (the planner's path or the lawnmower over each
     # part, whichever is faster), not by the planner's paths alone: a band of whole lines flown as a lawnmower
     # is often faster than any path the refinement of its borders leads to.
-    tried_splits = []  # (label, fleet, planner, owner, stats, flown parts)
+    tried_splits = []  # (label, grid, its AngleChoice, fleet, planner, owner, stats, flown parts)
 
-    def judge(label: str, fleet_c, plans_c, owner_c, stats_c) -> None:
+    def judge(label: str, g: FieldGrid, g_choice, fleet_c, plans_c, owner_c, stats_c) -> list[float]:
         parts = [flown(k, plans_c, owner_c) for k in range(fleet_c.k)]
-        tried_splits.append((label, fleet_c, plans_c, owner_c, stats_c, parts))
+        tried_splits.append((label, g, g_choice, fleet_c, plans_c, owner_c, stats_c, parts))
+        return [t for t, _ in parts]
 
-    plans = _Planner(fleet, plan_part, strict=False, name=str(o.planner))
+    plans = _Planner(fleet, part_planner(fg), strict=False, name=str(o.planner))
     failures = []
 
     def nearest() -> None:
         """The split grown from every vehicle's take-off and landing cells nearest its points (.plan)."""
         try:
             owner, how, stats_ = search_split(fleet, plans, split=split, params=params)
-            judge("nearest", fleet, plans, owner, dict(stats_, split=how, ends="nearest"))
+            judge("nearest", fg, choice, fleet, plans, owner, dict(stats_, split=how, ends="nearest"))
         except (InputError, NoPathError) as e:  # from one spot the nearest cells may not even be joined
             if split != "balanced" or fleet.k == 1:
                 raise
             failures.append(e)
+
+    def bands_on(g: FieldGrid, g_choice, splits, tag: str = "") -> None:
+        """The splits of ``g`` by bands planned as cut, and the faster of them as flown refined."""
+        # planned as cut: the best by its estimate and, where lawnmowers may fly the parts, the one they fly
+        # fastest (planning all four with the planner was no faster, and four times as long)
+        cuts = [("bands as cut", splits[0][1])]
+        if o.pattern != "planner" and len(splits) > 1:
+            mown_best = min((owner_c for _, owner_c in splits),
+                            key=lambda owner_c: split_score(mowed(owner_c, g), split_params.lam))
+            if not np.array_equal(mown_best, cuts[0][1]):
+                cuts.append(("bands as cut, fastest as lawnmowers", mown_best))
+        refine = None
+        for label, cut in cuts:
+            try:
+                fleet_b = fleet_with(ends_in_areas(cut, g.nearest_cells, points_m), g)
+            except ValueError:  # an area of one cell
+                continue
+            plans_b = _Planner(fleet_b, part_planner(g), strict=False, name=str(o.planner))
+            try:
+                owner_b, _, stats_b = search_split(fleet_b, plans_b, split=cut, params=BAND_PARAMS, improve=False)
+                times = judge(label + tag, g, g_choice, fleet_b, plans_b, owner_b,
+                              dict(stats_b, split="balanced", ends=label + tag))
+                score = split_score(times, split_params.lam)
+            except (InputError, NoPathError):  # no path found over a band
+                score = math.inf
+            if refine is None or score < refine[0]:
+                refine = (score, cut, fleet_b, plans_b)
+        if refine is not None:
+            _, cut, fleet_b, plans_b = refine
+            try:
+                owner_b, _, stats_b = search_split(fleet_b, plans_b, split=polish(fleet_b, cut, lam=split_params.lam)[0],
+                                                   params=BAND_PARAMS, improve=True)
+                judge("bands" + tag, g, g_choice, fleet_b, plans_b, owner_b, dict(stats_b, split="balanced", ends="bands" + tag))
+            except (InputError, NoPathError):
+                pass
 
     # Launched from one spot (every take-off point within a cell's length of the others), the nearest cells all
     # lie in one corner, and the split grown from them lost to the bands on every field of the one-spot
@@ -595,56 +653,29 @@ def plan_fleet_field(
         nearest()
     if split == "balanced" and fleet.k > 1:
         # the split by bands of lines, each vehicle's ends then chosen in its band (.bands): from one spot the
-        # nearest cells can wall a vehicle in. The bands as cut and as refined are planned beside the nearest
-        # ends' split; the one whose missions have the shortest makespan is flown.
-        if banded_splits is None:
-            banded_splits = band_splits(fg.grid, centres, fg.m_to_rc, points_m, costs)
-        if banded_splits:
-            # planned as cut: the best by its estimate and, where lawnmowers may fly the parts, the one they fly
-            # fastest (planning all four with the planner was no faster, and four times as long); the faster of
-            # them as flown is then refined
-            cuts = [("bands as cut", banded_splits[0][1])]
-            if o.pattern != "planner" and len(banded_splits) > 1:
-                mown = min((owner_c for _, owner_c in banded_splits), key=mowed)
-                if not np.array_equal(mown, cuts[0][1]):
-                    cuts.append(("bands as cut, fastest as lawnmowers", mown))
-            refine = None
-            for label, cut in cuts:
-                try:
-                    fleet_b = fleet_with(ends_in_areas(cut, fg.nearest_cells, points_m))
-                except ValueError:  # an area of one cell
-                    continue
-                plans_b = _Planner(fleet_b, plan_part, strict=False, name=str(o.planner))
-                try:
-                    owner_b, _, stats_b = search_split(fleet_b, plans_b, split=cut, params=BAND_PARAMS, improve=False)
-                    judge(label, fleet_b, plans_b, owner_b, dict(stats_b, split="balanced", ends=label))
-                    score = split_score([t for t, _ in tried_splits[-1][5]], split_params.lam)
-                except (InputError, NoPathError):  # no path found over a band
-                    score = math.inf
-                if refine is None or score < refine[0]:
-                    refine = (score, cut, fleet_b, plans_b)
-            if refine is not None:
-                _, cut, fleet_b, plans_b = refine
-                try:
-                    owner_b, _, stats_b = search_split(fleet_b, plans_b, split=polish(fleet_b, cut, lam=split_params.lam)[0],
-                                                       params=BAND_PARAMS, improve=True)
-                    judge("bands", fleet_b, plans_b, owner_b, dict(stats_b, split="balanced", ends="bands"))
-                except (InputError, NoPathError):
-                    pass
+        # nearest cells can wall a vehicle in. They are planned beside the nearest ends' split, on the grid of
+        # the best estimate and on the one whose bands fly fastest as lawnmowers where that is another; the split
+        # whose missions have the shortest makespan is flown.
+        if grids is None:
+            grids = [(fg, choice, band_splits(fg.grid, fg.centres_m, fg.m_to_rc, points_m, costs_on(fg)))]
+        for i, (g, g_choice, splits) in enumerate(grids):
+            if splits:
+                bands_on(g, g_choice, splits, "" if i == 0 else f", lines at {g.angle_deg:g} deg")
         if not tried_splits and one_spot:
             nearest()
         if not tried_splits:
             raise failures[0]
-    scores = [split_score([t for t, _ in parts], split_params.lam) for *_, parts in tried_splits]
+    scores = [split_score([t for t, _ in t[7]], split_params.lam) for t in tried_splits]
     best = int(np.argmin(scores))  # the first of equals: the nearest ends, then the bands as cut
-    label, fleet, plans, owner, stats_, parts = tried_splits[best]
-    stats_ = dict(stats_, plans=int(sum({id(t[2]): t[2].plans for t in tried_splits}.values())))
-    stats_["splits_tried"] = [{"ends": t[0], "makespan_s": max(s for s, _ in t[5]), "times_s": [s for s, _ in t[5]],
+    label, fg, choice, fleet, plans, owner, stats_, parts = tried_splits[best]
+    stats_ = dict(stats_, plans=int(sum({id(t[4]): t[4].plans for t in tried_splits}.values())))
+    stats_["splits_tried"] = [{"ends": t[0], "makespan_s": max(s for s, _ in t[7]), "times_s": [s for s, _ in t[7]],
                                "chosen": i == best} for i, t in enumerate(tried_splits)]
     if failures:
         stats_["nearest_ends"] = str(failures[0])
     elif one_spot and all(t[0] != "nearest" for t in tried_splits):
         stats_["nearest_ends"] = f"not searched: every take-off point within {spread:.0f} m of the others"
+    centres = fg.centres_m
     field_plans = []
     warnings = []
     for k, v in enumerate(vehicles):

@@ -147,9 +147,9 @@ def route_candidates(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, land
     return candidates
 
 
-def mower_candidates(fg: FieldGrid, cost: CostModel) -> list[tuple[str, Route]]:
-    """The lawnmower over ``fg`` from each corner, named for :func:`fastest`."""
-    return [(f"lawnmower, {r.extra['entry']}", r) for r in lawnmowers(fg.grid, cost)]
+def mower_candidates(fg: FieldGrid, cost: CostModel, columns: bool = False) -> list[tuple[str, Route]]:
+    """The lawnmower over ``fg`` from each corner (with ``columns``, along its columns too), named for :func:`fastest`."""
+    return [(f"lawnmower, {r.extra['entry']}", r) for r in lawnmowers(fg.grid, cost, columns)]
 
 
 def fastest(fg: FieldGrid, cost: CostModel, takeoff_m: np.ndarray, landing_m: np.ndarray, zones,

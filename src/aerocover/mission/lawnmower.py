@@ -27,18 +27,26 @@ from .route import Route, Segment, _sum_breakdowns, check_walk
 ENTRIES = ((True, True), (True, False), (False, True), (False, False))
 
 
-def lawnmower(grid: Grid, cost: CostModel, from_first: bool = True, east_first: bool = True) -> Route:
+def lawnmower(grid: Grid, cost: CostModel, from_first: bool = True, east_first: bool = True,
+              columns: bool = False) -> Route:
     """The lawnmower route over ``grid`` entered at one of its four corners.
+
+    With ``columns``, it flies the grid's columns instead of its rows
+    (``from_first``: from the first column; ``east_first``: each first
+    column flown towards increasing rows): a fleet's band of columns is
+    flown along them.
 
     Examples
     --------
     >>> from aerocover.grid import Grid
-    >>> g = Grid(np.ones((2, 3), dtype=bool))
+    >>> g = Grid.from_mask(np.ones((2, 3), dtype=bool))
     >>> lawnmower(g, CostModel()).cells.tolist()
     [0, 1, 2, 5, 4, 3]
+    >>> lawnmower(g, CostModel(), columns=True).cells.tolist()
+    [0, 3, 4, 1, 2, 5]
     """
     t0 = time.perf_counter()
-    rows = grid.row_runs()
+    rows = grid.col_runs() if columns else grid.row_runs()
     if not from_first:
         rows = rows[::-1]
     segments = []
@@ -51,7 +59,10 @@ def lawnmower(grid: Grid, cost: CostModel, from_first: bool = True, east_first: 
     check_walk(grid, segs)
     cells = np.concatenate([s.cells for s in segs])
     total = _sum_breakdowns([evaluate(grid.cell_rc[s.cells], cost) for s in segs], cost)
-    entry = f"{'first' if from_first else 'last'} row, {'west' if east_first else 'east'} end"
+    if columns:
+        entry = f"{'first' if from_first else 'last'} column, {'top' if east_first else 'bottom'} end"
+    else:
+        entry = f"{'first' if from_first else 'last'} row, {'west' if east_first else 'east'} end"
     return Route(
         cells=cells,
         photo=np.ones(len(cells), dtype=bool),
@@ -69,6 +80,6 @@ def lawnmower(grid: Grid, cost: CostModel, from_first: bool = True, east_first: 
     )
 
 
-def lawnmowers(grid: Grid, cost: CostModel) -> list[Route]:
-    """The lawnmower entered at each of the four corners."""
-    return [lawnmower(grid, cost, a, b) for a, b in ENTRIES]
+def lawnmowers(grid: Grid, cost: CostModel, columns: bool = False) -> list[Route]:
+    """The lawnmower entered at each of the four corners; with ``columns``, also along the columns from each."""
+    return [lawnmower(grid, cost, a, b, c) for c in ((False, True) if columns else (False,)) for a, b in ENTRIES]
