@@ -413,3 +413,25 @@ def test_the_map_gives_each_vehicle_the_turns_its_summary_gives(one_spot):
     routes = [(p.route.cost.turns, v["turns"]) for plan in one_spot[1].values()
               for p, v in zip(plan.plans, plan.summary()["fleet"]["vehicles"])]
     assert any(a != b for a, b in routes), routes  # the case the legend got wrong is among them
+
+
+def test_the_fleets_grid_is_never_in_more_pieces_than_the_searchs():
+    # cz_silagemaize_lpis2023_44528299's four vehicles from one spot were given a grid with a piece of two cells
+    # apart from the rest, which no vehicle took off in: no fleet at all ("the area is not connected")
+    import dataclasses
+
+    from aerocover.fleet.bands import fleet_grid
+    from aerocover.grid import components
+    from aerocover.mission import plan_field
+
+    one = plan_field(EXAMPLE, takeoff=SPOT[0], altitude_m=60, pattern="lawnmower")
+    fg0 = one.grid
+    assert components(fg0.grid).max() == 0
+    # the same grid with its middle column taken out: two pieces
+    keep = np.flatnonzero(fg0.grid.cell_rc[:, 1] != fg0.grid.shape[1] // 2)
+    torn = dataclasses.replace(fg0, grid=fg0.grid.subgrid(keep), centres_m=fg0.centres_m[keep],
+                               lonlat=fg0.lonlat[keep], inside_share=fg0.inside_share[keep])
+    assert components(torn.grid).max() == 1
+    points = [(np.asarray(one.takeoff_m), np.asarray(one.takeoff_m))] * 2
+    fg, choice, _, _ = fleet_grid((fg0, one.angle), lambda a: torn, [0.0, 90.0], points, lambda g: [one.cost] * 2)
+    assert fg is fg0 and len(choice.tried) == 1

@@ -239,7 +239,8 @@ def fleet_grid(laid, lay, angles: Sequence[float], points_m, costs_for, margin: 
     ``costs_for(fg)`` gives every vehicle's cost model on a grid. Each
     grid is scored by :func:`band_estimate`; another wins only where it
     is more than ``margin`` faster than the search's
-    (:data:`FLEET_ANGLE_MARGIN`).
+    (:data:`FLEET_ANGLE_MARGIN`). A grid in more pieces than the search's
+    is not tried: a piece apart may hold no vehicle's take-off.
 
     The estimate sweeps each band straight through, which a band broken by
     a hole or a concavity does not fly. So with ``judge(fg, splits)``, the
@@ -259,9 +260,11 @@ def fleet_grid(laid, lay, angles: Sequence[float], points_m, costs_for, margin: 
 
     fg0, choice = laid
     grids = [scored(fg0)]
+    pieces = int(components(fg0.grid).max()) + 1
     for a in angles:
         fg = lay(a)
-        if fg is not None:
+        # a grid in more pieces than the search's may leave one with no vehicle's take-off in it
+        if fg is not None and int(components(fg.grid).max()) + 1 <= pieces:
             grids.append(scored(fg))
     tried = tuple((g.angle_deg, est, g.grid.n) for est, g, _ in grids)
 
