@@ -43,7 +43,7 @@ import time
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any, Callable, Iterable, NamedTuple, Sequence
 
 import numpy as np
 
@@ -390,6 +390,24 @@ def _vehicle_cells(fg: FieldGrid, points: list[tuple[np.ndarray, np.ndarray]]) -
     return pairs
 
 
+class _Tried(NamedTuple):
+    """A split the fleet planned: its grid and choice, its fleet and planner, the owner of each cell, and every
+    vehicle's part flown (``(seconds, ...)`` of ``fly``)."""
+
+    label: str
+    grid: FieldGrid
+    choice: Any
+    fleet: FleetProblem
+    plans: _Planner
+    owner: np.ndarray
+    stats: dict
+    parts: list
+
+    @property
+    def times(self) -> list[float]:
+        return [t for t, _ in self.parts]
+
+
 def plan_fleet_field(
     field: Field | str | os.PathLike,
     vehicles: Sequence[VehicleSpec],
@@ -589,12 +607,12 @@ def plan_fleet_field(
     # Every split is judged by its missions as they are flown (the planner's path or the lawnmower over each
     # part, whichever is faster), not by the planner's paths alone: a band of whole lines flown as a lawnmower
     # is often faster than any path the refinement of its borders leads to.
-    tried_splits = []  # (label, grid, its AngleChoice, fleet, planner, owner, stats, flown parts)
+    tried_splits: list[_Tried] = []
 
     def judge(label: str, g: FieldGrid, g_choice, fleet_c, plans_c, owner_c, stats_c) -> list[float]:
         parts = [flown(k, plans_c, owner_c) for k in range(fleet_c.k)]
-        tried_splits.append((label, g, g_choice, fleet_c, plans_c, owner_c, stats_c, parts))
-        return [t for t, _ in parts]
+        tried_splits.append(_Tried(label, g, g_choice, fleet_c, plans_c, owner_c, stats_c, parts))
+        return tried_splits[-1].times
 
     plans = _Planner(fleet, part_planner(fg), strict=False, name=str(o.planner))
     failures = []
@@ -665,15 +683,15 @@ def plan_fleet_field(
             nearest()
         if not tried_splits:
             raise failures[0]
-    scores = [split_score([t for t, _ in t[7]], split_params.lam) for t in tried_splits]
+    scores = [split_score(t.times, split_params.lam) for t in tried_splits]
     best = int(np.argmin(scores))  # the first of equals: the nearest ends, then the bands as cut
-    label, fg, choice, fleet, plans, owner, stats_, parts = tried_splits[best]
-    stats_ = dict(stats_, plans=int(sum({id(t[4]): t[4].plans for t in tried_splits}.values())))
-    stats_["splits_tried"] = [{"ends": t[0], "makespan_s": max(s for s, _ in t[7]), "times_s": [s for s, _ in t[7]],
-                               "chosen": i == best} for i, t in enumerate(tried_splits)]
+    _, fg, choice, fleet, plans, owner, stats_, parts = tried_splits[best]
+    stats_ = dict(stats_, plans=int(sum({id(t.plans): t.plans.plans for t in tried_splits}.values())))
+    stats_["splits_tried"] = [{"ends": t.label, "makespan_s": max(t.times), "times_s": t.times, "chosen": i == best}
+                              for i, t in enumerate(tried_splits)]
     if failures:
         stats_["nearest_ends"] = str(failures[0])
-    elif one_spot and all(t[0] != "nearest" for t in tried_splits):
+    elif one_spot and all(t.label != "nearest" for t in tried_splits):
         stats_["nearest_ends"] = f"not searched: every take-off point within {spread:.0f} m of the others"
     centres = fg.centres_m
     field_plans = []
